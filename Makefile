@@ -1,0 +1,40 @@
+# The two set-up commands of the README:
+#   make all    install what is missing, then run the whole pipeline (snakemake target `all`)
+#   make test   install what is missing, then run the test suite
+# Both are idempotent: the Python environment is rebuilt only when requirements.lock or
+# pyproject.toml change, and LIGGGHTS is installed from Debian only when `liggghts` is absent.
+
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+CORES  ?= $(shell nproc)
+SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+PYTHON ?= python3
+
+.PHONY: all test install liggghts continuum clean-results
+
+all: install
+	$(BIN)/snakemake --cores $(CORES) all
+
+test: install
+	$(BIN)/pytest -m "not slow"
+
+continuum: install
+	$(BIN)/snakemake --cores $(CORES) continuum
+
+install: $(STAMP) liggghts
+
+$(STAMP): requirements.lock pyproject.toml
+	[ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements.lock
+	# the stages are importable from the checkout (no build step): a .pth file points at it
+	$(BIN)/python -c 'import os, site; open(os.path.join(site.getsitepackages()[0], "coreflow.pth"), "w").write(os.getcwd() + "\n")'
+	touch $@
+
+liggghts:
+	@command -v liggghts >/dev/null 2>&1 || { \
+	  $(SUDO) apt-get update && \
+	  $(SUDO) apt-get install -y --no-install-recommends liggghts; }
+
+clean-results:
+	rm -rf results/continuum results/figures results/dem results/coefficients

@@ -1,0 +1,19 @@
+# Core-flow segregation pipeline. Thin by design: configuration, one rules file per stage,
+# and the targets. See README.md for the picture and ../design notes.
+#
+#   snakemake --cores 2 all          everything, end to end (DEM -> coefficients -> continuum -> figures)
+#   snakemake --cores 2 continuum    continuum stage and its figures only
+#   snakemake --config dem_size=quick ...   the quick DEM cells used by the tests
+
+configfile: "config/config.yaml"
+
+include: "dem/rules.smk"
+include: "coefficients/rules.smk"
+include: "continuum/rules.smk"
+
+
+rule all:
+    input:
+        DEM_TARGETS,
+        COEFFICIENT_TARGETS,
+        CONTINUUM_TARGETS,

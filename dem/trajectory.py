@@ -1,0 +1,115 @@
+"""DEM trajectory files: the contract between the DEM and coefficients stages.
+
+One HDF5 file per shear-cell run, in the H5MD layout (https://www.nongnu.org/h5md/) where it fits:
+
+    /h5md                              attrs: version = [1, 1]; /h5md/author, /h5md/creator
+    /particles/all/box                 attrs: dimension = 3, boundary = [periodic, periodic, none]
+    /particles/all/box/edges           (3,) box lengths in m (z: the gap between the wall bands' centres)
+    /particles/all/position/value      (n_frames, n_particles, 3) float64, unwrapped positions, m
+    /particles/all/position/time       (n_frames,) float64, s (time since the start of sampling)
+    /particles/all/position/step       (n_frames,) int64, DEM step
+    /particles/all/velocity/value      (n_frames, n_particles, 3) float64, m/s (time, step: links)
+    /particles/all/species             (n_particles,) int32, index into the material's size classes
+    /particles/all/diameter            (n_particles,) float64, m
+    /parameters                        attrs, SI units, named with their unit in the key:
+        species_names                  e.g. ["coarse", "fine"], in the material file's order
+        species_diameters_m            (n_species,)
+        solid_density_kg_m3
+        shear_rate_s                   fitted from the measured mean profile u_x(z) in the core (1/s)
+        pressure_Pa                    confining normal stress on the walls
+        solid_fraction                 measured in the core
+        core_z_min_m, core_z_max_m     the analysed core (wall bands excluded)
+        gravity_m_s2                   (3,) gravity vector of the cell (zero in a plain shear cell)
+        dem_timestep_s, dump_interval_s
+        material_yaml                  the material file's text, verbatim
+        material_sha256                its hash
+        cell_kind                      "shear" | "shear_gradient" | "gravity"
+
+Geometry convention: flow along x, velocity gradient along z (walls normal to z), periodic in x, y.
+Only mobile particles are stored (wall particles are not).
+"""
+
+from dataclasses import dataclass, field
+
+import h5py
+import numpy as np
+
+
+@dataclass
+class Trajectory:
+    """A trajectory in memory. Arrays in SI units; shapes as in the module docstring."""
+
+    time: np.ndarray          # (n_frames,) s
+    step: np.ndarray          # (n_frames,) DEM steps
+    position: np.ndarray      # (n_frames, n, 3) m, unwrapped
+    velocity: np.ndarray      # (n_frames, n, 3) m/s
+    species: np.ndarray       # (n,) int
+    diameter: np.ndarray      # (n,) m
+    box_edges: np.ndarray     # (3,) m
+    parameters: dict = field(default_factory=dict)
+
+    @property
+    def n_frames(self):
+        return self.position.shape[0]
+
+    @property
+    def n_particles(self):
+        return self.position.shape[1]
+
+
+def write_trajectory(path, traj, creator="coreflow-segregation dem"):
+    """Write `traj` to `path` (H5MD layout). Writes to a temporary name and renames at the end,
+    so an interrupted write never leaves a file that looks complete."""
+    import os
+
+    tmp = f"{path}.partial"
+    with h5py.File(tmp, "w") as f:
+        h5 = f.create_group("h5md")
+        h5.attrs["version"] = np.array([1, 1], dtype=np.int32)
+        h5.create_group("author").attrs["name"] = "coreflow-segregation"
+        h5.create_group("creator").attrs["name"] = creator
+        part = f.create_group("particles/all")
+        box = part.create_group("box")
+        box.attrs["dimension"] = 3
+        box.attrs["boundary"] = np.array([b"periodic", b"periodic", b"none"])
+        box.create_dataset("edges", data=np.asarray(traj.box_edges, dtype=np.float64))
+        for name, data in (("position", traj.position), ("velocity", traj.velocity)):
+            g = part.create_group(name)
+            g.create_dataset("value", data=np.asarray(data, dtype=np.float64),
+                             chunks=(1,) + np.shape(data)[1:], compression="gzip", compression_opts=4)
+            g.create_dataset("time", data=np.asarray(traj.time, dtype=np.float64))
+            g.create_dataset("step", data=np.asarray(traj.step, dtype=np.int64))
+            g["value"].attrs["unit"] = "m" if name == "position" else "m s-1"
+            g["time"].attrs["unit"] = "s"
+        part.create_dataset("species", data=np.asarray(traj.species, dtype=np.int32))
+        part.create_dataset("diameter", data=np.asarray(traj.diameter, dtype=np.float64))
+        part["diameter"].attrs["unit"] = "m"
+        params = f.create_group("parameters")
+        for key, value in traj.parameters.items():
+            if isinstance(value, (list, tuple)) and value and isinstance(value[0], str):
+                value = np.array([v.encode() for v in value])
+            params.attrs[key] = value
+    os.replace(tmp, path)
+
+
+def read_trajectory(path, frames=slice(None)):
+    """Read a trajectory file written by `write_trajectory`. `frames` selects a range of frames."""
+    with h5py.File(path, "r") as f:
+        part = f["particles/all"]
+        params = {}
+        for key, value in f["parameters"].attrs.items():
+            if isinstance(value, np.ndarray) and value.dtype.kind in "SO":
+                value = [v.decode() if isinstance(v, bytes) else str(v) for v in value]
+            elif isinstance(value, bytes):
+                value = value.decode()
+            params[key] = value
+        return Trajectory(
+            time=part["position/time"][frames],
+            step=part["position/step"][frames],
+            position=part["position/value"][frames],
+            velocity=part["velocity/value"][frames],
+            species=part["species"][()],
+            diameter=part["diameter"][()],
+            box_edges=part["box/edges"][()],
+            parameters=params,
+        )
