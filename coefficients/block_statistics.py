@@ -1,0 +1,99 @@
+"""Per-species, per-block correlation functions of the fluctuating motion in the core.
+
+For each species i and each block b (coefficients/greenkubo.py) the sample is the set of
+particles of species i whose centre stays in the core for the whole block: a particle that
+touches a wall band would carry the wall's layering into the correlation. Within the block, the
+species' own mean fluctuating velocity (its drift relative to the mixture) is subtracted, so
+that a steady drift does not add w^2 t to the integral of the autocorrelation: the diffusion
+coefficient is the spread about the drift, the drift is measured separately (coefficients/drift.py).
+
+With u_n(t) = v'_n(t) - <v'>_{i,b} the drift-free fluctuation, the block's functions are
+
+    vacf[a, c](k)   = < u_a(t) u_c(t + k) >                                  m2 s-2
+    energy_flux(k)  = < u_z(t) [e(t + k) - <e>] u_z(t + k) > / theta_zz        m2 s-2
+    theta[a]        = < u_a^2 >                                              m2 s-2
+    msd[y|z](k)     = < [x(t + k) - x(t)]^2 > - < x(t + k) - x(t) >^2          m2
+
+with e = |u|^2 / 2 (fluctuation energy per unit mass) and averages over the block's frames and
+particles. The MSD subtracts the square of the species' mean displacement, the Einstein
+counterpart of removing the drift. The MSD is kept for y (vorticity) and z (gradient) only: x
+displacements include the mean shear advection.
+
+Pitfalls: the core-for-the-whole-block condition favours particles that move less when blocks
+are long compared with the time to cross the core (core width^2 / D); keep blocks shorter.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coefficients.correlation import correlation_matrix, cross_correlation, mean_squared_displacement
+from coefficients.greenkubo import block_slices
+
+
+@dataclass
+class SpeciesBlocks:
+    """Stacked per-block statistics of one species (leading axis: block)."""
+
+    vacf: np.ndarray          # (B, 3, 3, n_lags) m2 s-2
+    energy_flux: np.ndarray   # (B, n_lags) m2 s-2
+    theta: np.ndarray         # (B, 3) m2 s-2
+    msd: np.ndarray           # (B, 2, n_lags) m2, components (y, z)
+    n_particles: np.ndarray   # (B,) particles sampled per block
+    dt: float                 # s, lag spacing
+
+
+def stays_in_core(z_block, z_min, z_max):
+    """(n_particles,) mask: centre inside [z_min, z_max] on every frame of the block."""
+    return np.all((z_block >= z_min) & (z_block <= z_max), axis=0)
+
+
+def species_blocks(position, vprime, species, index, z_min, z_max, dt, n_blocks):
+    """Per-block statistics of species `index`; see the module docstring.
+
+    position, vprime: (n_frames, n_particles, 3) in m and m/s; species (n_particles,) int.
+    Lags run to half the block length.
+    """
+    slices = block_slices(position.shape[0], n_blocks)
+    length = slices[0].stop - slices[0].start
+    n_lags = length // 2
+    out = {"vacf": [], "energy_flux": [], "theta": [], "msd": [], "n": []}
+    of_species = species == index
+    for block in slices:   # a loop over a handful of blocks; the work inside is vectorised
+        pos = position[block]
+        chosen = of_species & stays_in_core(pos[..., 2], z_min, z_max)
+        u = vprime[block][:, chosen, :]
+        out["n"].append(int(chosen.sum()))
+        if u.shape[1] < 2:
+            out["vacf"].append(np.full((3, 3, n_lags), np.nan))
+            out["energy_flux"].append(np.full(n_lags, np.nan))
+            out["theta"].append(np.full(3, np.nan))
+            out["msd"].append(np.full((2, n_lags), np.nan))
+            continue
+        u = u - u.mean(axis=(0, 1))
+        theta = np.mean(u * u, axis=(0, 1))
+        energy = 0.5 * np.sum(u * u, axis=2)
+        flux = (energy - energy.mean()) * u[..., 2]
+        out["vacf"].append(correlation_matrix(u, n_lags))
+        out["energy_flux"].append(cross_correlation(u[..., 2], flux, n_lags) / theta[2])
+        out["theta"].append(theta)
+        msd = []
+        for axis in (1, 2):
+            x = pos[:, chosen, axis]
+            centre = x.mean(axis=1)
+            mean_disp = _mean_displacement(centre, n_lags)
+            msd.append(mean_squared_displacement(x, n_lags) - mean_disp**2)
+        out["msd"].append(np.array(msd))
+    return SpeciesBlocks(np.array(out["vacf"]), np.array(out["energy_flux"]),
+                         np.array(out["theta"]), np.array(out["msd"]),
+                         np.array(out["n"]), float(dt))
+
+
+def _mean_displacement(centre, n_lags):
+    """Time-averaged displacement of a series at lags 0 .. n_lags-1: mean_t [x(t+k) - x(t)]."""
+    n = len(centre)
+    csum = np.concatenate(([0.0], np.cumsum(centre)))
+    lags = np.arange(n_lags)
+    later = (csum[n] - csum[lags]) / (n - lags)       # mean of x(t+k), t = 0..n-1-k
+    earlier = csum[n - lags] / (n - lags)             # mean of x(t)
+    return later - earlier

@@ -1,0 +1,156 @@
+"""Green-Kubo estimators of the diffusion, shear-segregation and percolation coefficients.
+
+The continuum stage uses these fluxes (../design/PHYSICS.md, "Segregation fluxes"), with phi
+the solids fraction, c_i the composition (volume fraction of species i among the solids):
+
+    J_d,i = -D_i phi grad c_i
+    J_s,i =  phi c_i (S_i - S_bar) grad ln(gamma_dot),  S_bar = sum_j c_j S_j
+    J_p,i =  phi c_i (P_i - P_bar) g_hat / d_bar,       P_bar = sum_j c_j P_j, d_bar = sum_j c_j d_j
+
+so the drift of species i relative to the mixture is w_i = J_i / (phi c_i). Everything below is
+per species, from the plain shear cell, with u the drift-free fluctuating velocity in the core
+(coefficients/block_statistics.py) and all coefficients in m2/s.
+
+Diffusion (Green-Kubo, the exact linear-response result for self-diffusion):
+
+    D_i^{ab} = int_0^inf < u_a(0) u_b(t) >_i dt,   D_i = D_i^{zz}  (z = gradient direction).
+
+The tensor uses the zz cutoff for all components. Einstein check: MSD_zz(t) -> 2 D_i t, the
+slope fitted over lags [t_c, t_max] (t_c the Green-Kubo cutoff, past the ballistic regime).
+
+Shear-induced segregation (a thermal-diffusion, i.e. Soret, analogy; our closure). In dense
+flows the granular temperature follows the shear rate, theta ~ (gamma_dot d)^2, so
+grad ln theta = 2 grad ln gamma_dot, and a Soret drift w_i = D_T,i grad ln theta is
+w_i = 2 D_T,i grad ln gamma_dot, i.e. S_i = 2 D_T,i. Green-Kubo for D_T couples the species'
+flux to the fluctuation-energy flux; we keep the self (single-particle) part,
+
+    D_T,i = (1 / theta_zz,i) int_0^inf < u_z(0) [e(t) - <e>] u_z(t) >_i dt,   e = |u|^2 / 2,
+
+normalised by the species' temperature theta_zz,i = <u_z^2>_i so that it is in m2/s. Sign: S_i > 0
+means the species' fast, energetic excursions are correlated with its own earlier direction of
+motion; with the flux above, larger S moves up the shear-rate gradient. For a Gaussian velocity
+process (no collisions, "ideal gas") Isserlis' theorem gives D_T,i = D_i exactly, so
+S_i - 2 D_i measures the non-Gaussian, collisional part. Only S_i - S_bar enters the flux.
+Limits: the distinct (pair) part and the contact part of the energy flux are left out (the
+trajectory stores no contact forces); the direct measurement in the shear-gradient cell
+(coefficients/drift.py) is the test of this closure.
+
+Percolation (mobility times driving force; our closure). Einstein's relation gives the
+mobility along gravity, per unit mass, as D_i^{gg} / theta_gg,i (units s); a specific force f_i
+then drives w_i = (D_i^{gg} / theta_gg,i) f_i. The specific force on species i relative to the
+mixture is taken as the size-ratio form
+
+    f_i = |g| (1 - d_i / d_bar),    sum_i c_i f_i = 0,
+
+(fines, d_i < d_bar, are pushed along gravity; the forces redistribute, they do not move the
+bulk) so that P_i = d_bar (D_i^{gg} / theta_gg,i) |g| (1 - d_i / d_bar). The direction gg is z,
+the gravity direction of the DEM gravity cell; |g| is standard gravity (the hopper's) unless the
+trajectory has gravity. P is linear in |g|; the direct measurement in the gravity cell is
+rescaled to standard gravity before the comparison.
+
+Scaled (dimensionless) values: X / (gamma_dot d_i^2), gamma_dot the fitted core shear rate and d_i
+the species diameter; the continuum's "scaled" mode multiplies back with the local shear rate.
+Standard errors come from the blocks; the scaled errors ignore the (much smaller) error of
+gamma_dot.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from coefficients.greenkubo import GreenKuboResult, block_mean_and_error, green_kubo
+
+STANDARD_GRAVITY_M_S2 = 9.80665
+
+
+@dataclass
+class Estimate:
+    """A value with its standard error, in SI units (None when not available)."""
+
+    value: float | None
+    stderr: float | None
+
+    def scaled(self, factor):
+        if self.value is None:
+            return Estimate(None, None)
+        return Estimate(self.value / factor, None if self.stderr is None else self.stderr / factor)
+
+    def as_dict(self):
+        return {"value": _clean(self.value), "stderr": _clean(self.stderr)}
+
+
+def _clean(x):
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+@dataclass
+class SpeciesCoefficients:
+    diffusion: GreenKuboResult
+    diffusion_tensor: np.ndarray      # (3, 3) m2/s
+    thermal_diffusion: GreenKuboResult
+    shear_segregation: Estimate
+    percolation: Estimate
+    einstein_diffusion: Estimate
+    einstein_fit_window_s: tuple | None
+    theta: np.ndarray                 # (3,) m2 s-2
+    extra: dict = field(default_factory=dict)
+
+
+def estimate_from_blocks(blocks):
+    """D (zz and tensor), D_T and the Einstein D from one species' `SpeciesBlocks`."""
+    dzz = green_kubo(blocks.vacf[:, 2, 2], blocks.dt)
+    k = dzz.cutoff_index
+    tensor = np.full((3, 3), np.nan)
+    if k is not None:
+        for a in range(3):
+            for b in range(3):
+                tensor[a, b] = green_kubo(blocks.vacf[:, a, b], blocks.dt, cutoff_index=k).value
+    thermal = green_kubo(blocks.energy_flux, blocks.dt, cutoff_index=k)
+    if k is None:
+        thermal.plateau_reached = False
+    einstein, window = einstein_diffusion(blocks.msd[:, 1], blocks.dt, k)
+    return dzz, tensor, thermal, einstein, window
+
+
+def einstein_diffusion(block_msd, dt, cutoff_index):
+    """D from the MSD slope, MSD = 2 D t + b, per block over lags [k_c, k_max]; (Estimate, window)."""
+    n_lags = block_msd.shape[1]
+    if cutoff_index is None or n_lags - cutoff_index < 3:
+        return Estimate(None, None), None
+    lags = np.arange(cutoff_index, n_lags)
+    t = lags * dt
+    slopes = np.polyfit(t, block_msd[:, lags].T, 1)[0]
+    mean, err = block_mean_and_error(slopes / 2.0)
+    return Estimate(float(mean), float(err)), (float(t[0]), float(t[-1]))
+
+
+def segregation_and_percolation(per_species, composition, diameters, gravity_m_s2):
+    """Fill in S_i = 2 D_T,i and P_i (module docstring) for all species, in place.
+
+    per_species: {name: SpeciesCoefficients}; composition, diameters: {name: value}.
+    """
+    d_bar = sum(composition[n] * diameters[n] for n in per_species)
+    g = float(np.linalg.norm(gravity_m_s2)) or STANDARD_GRAVITY_M_S2
+    for name, sc in per_species.items():
+        t = sc.thermal_diffusion
+        if t.plateau_reached and sc.diffusion.plateau_reached:
+            mean, err = block_mean_and_error(2.0 * t.block_values)
+            sc.shear_segregation = Estimate(float(mean), float(err))
+        else:
+            sc.shear_segregation = Estimate(None, None)
+        force = g * (1.0 - diameters[name] / d_bar)
+        if sc.diffusion.plateau_reached:
+            mobility = sc.diffusion.block_values / sc.extra["theta_blocks"][:, 2]
+            mean, err = block_mean_and_error(d_bar * mobility * force)
+            sc.percolation = Estimate(float(mean), float(err))
+        else:
+            sc.percolation = Estimate(None, None)
+        sc.extra["percolation_specific_force_m_s2"] = force
+    return d_bar
+
+
+def mixture_mean(values, composition):
+    """sum_j c_j X_j over species with a value (None if any is missing)."""
+    if any(values[n] is None for n in values):
+        return None
+    return float(sum(composition[n] * values[n] for n in values))
