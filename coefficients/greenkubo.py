@@ -18,8 +18,11 @@ the window [t_k, t_2k], i.e.
 
     |I(t_j) - I(t_k)| <= max(N_SIGMA * sigma(t_j), REL_TOL * |I(t_k)|)   for all k <= j <= 2k,
 
-with 2k no larger than the longest lag. The coefficient is the window average of I over
-[t_k, t_2k] (the same average of each block's I_b gives the standard error). If no k passes,
+with 2k no larger than the longest lag. The coefficient is the value at the end of the window,
+I(t_2k) (each block's I_b(t_2k) gives the standard error): for a tail decaying like exp(-t/tau),
+the part left out beyond t_2k is exp(-t_k/tau) / (1 - exp(-t_k/tau)) times the change over the
+window, itself bounded by the test, so the truncation bias is a small fraction of the error,
+whereas the window average would keep about half the window's change as bias. If no k passes,
 the integral has not plateaued within the lags the trajectory allows: the result carries
 plateau_reached = False, and its value is only a diagnostic (the value at the longest lag),
 never a coefficient.
@@ -94,16 +97,16 @@ class GreenKuboResult:
     plateau_reached: bool
     n_blocks: int
     value_at_max_lag: float       # diagnostic when the plateau is not reached
-    block_values: np.ndarray      # (B,) per-block window averages (NaN without a plateau)
+    block_values: np.ndarray      # (B,) per-block I_b(t_2k) (NaN without a plateau)
 
     def as_dict(self):
         return {"value": self.value if self.plateau_reached else None,
                 "stderr": self.stderr if self.plateau_reached else None}
 
 
-def window_average(block_integrals, k):
-    """Per-block average of I_b over lags [k, 2k]; shape (B, ...) -> (B, ...)."""
-    return np.mean(block_integrals[..., k:2 * k + 1], axis=-1)
+def plateau_values(block_integrals, k):
+    """Per-block value I_b(t_2k) at the end of the plateau window; shape (B, ...) -> (B, ...)."""
+    return block_integrals[..., 2 * k]
 
 
 def green_kubo(block_correlations, dt, cutoff_index=None):
@@ -121,7 +124,7 @@ def green_kubo(block_correlations, dt, cutoff_index=None):
     if k is None:
         return GreenKuboResult(float("nan"), float("nan"), None, None, False, n_blocks,
                                float(mean[-1]), np.full(n_blocks, np.nan))
-    blocks = window_average(integrals, k)
+    blocks = plateau_values(integrals, k)
     value, value_err = block_mean_and_error(blocks)
     return GreenKuboResult(float(value), float(value_err), int(k), float(k * dt), bool(enough),
                            n_blocks, float(mean[-1]), blocks)

@@ -19,8 +19,8 @@ bound (Taylor dispersion).
 
 Shear rate: gamma_dot = dU_x/dz from a least-squares polynomial fit of the binned U_x(z) in the
 core, weighted by the sampled volume per bin. Degree 1 (a single shear rate) for the plain
-shear cell; degree 2 or 3 for the cell with an imposed shear-rate gradient, whose log-gradient
-d ln(gamma_dot)/dz = gamma_dot'(z) / gamma_dot(z) is evaluated from the same fit. The shear rate
+shear cell; degree 3 for the cells with a shear-rate gradient, whose mean log-gradient
+G = d ln(gamma_dot)/dz is the least-squares slope of ln(gamma_dot(z)) from the same fit. The shear rate
 is fitted from the measured profile, never taken from the wall speeds: the wall bands slip.
 
 Wall bands: particles within ~2 diameters of a wall are layered and slower; they are excluded by
@@ -110,9 +110,11 @@ def mean_shear_rate(poly, z_min, z_max):
 
 
 def mean_log_shear_gradient(poly, z_min, z_max, n=201):
-    """Core average of d ln(gamma_dot)/dz = gamma_dot'/gamma_dot, 1/m (None if gamma_dot changes sign)."""
+    """Mean d ln(gamma_dot)/dz over the core, 1/m: the least-squares slope of ln|gamma_dot(z)|
+    against z on a uniform grid (exact for an exponential shear-rate profile). None if the
+    shear rate changes sign in the core (no logarithm)."""
     z = np.linspace(z_min, z_max, n)
     rate = poly.deriv(1)(z)
     if np.any(rate <= 0) and np.any(rate >= 0):
         return None
-    return float(np.mean(poly.deriv(2)(z) / rate))
+    return float(np.polyfit(z, np.log(np.abs(rate)), 1)[0])

@@ -1,0 +1,170 @@
+"""Orchestration: trajectories in, per-species coefficients and cross-checks out (plain Python).
+
+`analyse_shear_cell` runs the Green-Kubo estimators (coefficients/estimators.py) on the plain
+shear cell; `direct_shear_segregation` and `direct_percolation` measure the drift in the
+shear-gradient and gravity cells (coefficients/drift.py); `cost_curve` repeats the diffusion
+estimate on shorter prefixes of the trajectory to show the error against the DEM cost,
+counted in particle-steps = n_particles * (DEM steps spanned by the prefix).
+
+Defaults: N_BLOCKS = 8 independent blocks (lags to half a block); the profile is binned one mean
+diameter wide; a linear profile for the shear cell, a cubic one for the gradient and gravity
+cells (whose shear rate varies across the gap).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coefficients import profile
+from coefficients.block_statistics import species_blocks
+from coefficients.drift import core_composition, difference_from_mixture, relative_drift
+from coefficients.estimators import (STANDARD_GRAVITY_M_S2, Estimate, SpeciesCoefficients,
+                                     estimate_from_blocks, segregation_and_percolation)
+
+N_BLOCKS = 8
+
+
+@dataclass
+class CellProfile:
+    z_min: float
+    z_max: float
+    z_centres: np.ndarray
+    u: np.ndarray
+    weight: np.ndarray
+    shear_poly: np.polynomial.Polynomial
+    shear_rate: float               # 1/s, core average
+    log_shear_gradient: float | None  # 1/m, core average of d ln(gamma_dot)/dz
+
+
+def cell_profile(traj, degree=1):
+    z_min, z_max = profile.core_bounds(traj.position, traj.diameter, traj.parameters)
+    zc, u, w = profile.binned_profile(traj.position, traj.velocity, traj.diameter, z_min, z_max)
+    poly = profile.fit_shear_rate(zc, u[:, 0], w, degree)
+    return CellProfile(z_min, z_max, zc, u, w, poly, profile.mean_shear_rate(poly, z_min, z_max),
+                       profile.mean_log_shear_gradient(poly, z_min, z_max) if degree > 1 else 0.0)
+
+
+def frame_spacing(traj):
+    dt = np.diff(traj.time)
+    if len(dt) == 0 or not np.allclose(dt, dt[0], rtol=1e-6):
+        raise ValueError("frames must be equally spaced in time")
+    return float(dt[0])
+
+
+def analyse_shear_cell(traj, n_blocks=N_BLOCKS):
+    """Green-Kubo coefficients per species; returns a dict (see coefficient_file.py)."""
+    names = list(traj.parameters["species_names"])
+    diameters = dict(zip(names, np.asarray(traj.parameters["species_diameters_m"], dtype=float)))
+    prof = cell_profile(traj, degree=1)
+    vprime = profile.fluctuating_velocity(traj.position, traj.velocity, prof.z_centres, prof.u)
+    dt = frame_spacing(traj)
+    comp = core_composition(traj.position, traj.diameter, traj.species, len(names),
+                            prof.z_min, prof.z_max)
+    composition = dict(zip(names, comp))
+    per_species, blocks_by_species = {}, {}
+    for index, name in enumerate(names):
+        blocks = species_blocks(traj.position, vprime, traj.species, index,
+                                prof.z_min, prof.z_max, dt, n_blocks)
+        dzz, tensor, thermal, einstein, window = estimate_from_blocks(blocks)
+        per_species[name] = SpeciesCoefficients(
+            diffusion=dzz, diffusion_tensor=tensor, thermal_diffusion=thermal,
+            shear_segregation=Estimate(None, None), percolation=Estimate(None, None),
+            einstein_diffusion=einstein, einstein_fit_window_s=window,
+            theta=np.nanmean(blocks.theta, axis=0),
+            extra={"theta_blocks": blocks.theta, "particles_per_block": blocks.n_particles})
+        blocks_by_species[name] = blocks
+    gravity = np.asarray(traj.parameters.get("gravity_m_s2", np.zeros(3)), dtype=float)
+    d_bar = segregation_and_percolation(per_species, composition, diameters, gravity)
+    return {"names": names, "diameters": diameters, "composition": composition, "d_bar": d_bar,
+            "profile": prof, "dt": dt, "species": per_species, "blocks": blocks_by_species,
+            "gravity_for_percolation_m_s2": float(np.linalg.norm(gravity)) or STANDARD_GRAVITY_M_S2}
+
+
+def direct_shear_segregation(traj, n_blocks=N_BLOCKS):
+    """(S_i - S_bar) from the drift along z in a shear-gradient cell, per species (m2/s)."""
+    names = list(traj.parameters["species_names"])
+    prof = cell_profile(traj, degree=3)
+    comp = core_composition(traj.position, traj.diameter, traj.species, len(names),
+                            prof.z_min, prof.z_max)
+    drift, err = relative_drift(traj.position, traj.velocity, traj.diameter, traj.species,
+                                len(names), prof.z_min, prof.z_max, (0, 0, 1), n_blocks)
+    G = prof.log_shear_gradient
+    out = {"log_shear_gradient_1_m": G, "shear_rate_s": prof.shear_rate,
+           "composition": dict(zip(names, comp.tolist())), "species": {}}
+    for i, name in enumerate(names):
+        value = drift[i] / G if G else None
+        error = abs(err[i] / G) if G else None
+        out["species"][name] = {"drift_m_s": {"value": float(drift[i]), "stderr": float(err[i])},
+                                "difference_m2_s": {"value": value, "stderr": error}}
+    return out
+
+
+def direct_percolation(traj, shear_difference=None, n_blocks=N_BLOCKS):
+    """(P_i - P_bar) from the drift along g_hat in a gravity cell, rescaled to standard gravity.
+
+    shear_difference: {name: (value, stderr)} of S_i - S_bar from the gradient cell, used to
+    remove the shear-induced part of the drift when the gravity cell's shear rate varies.
+    """
+    names = list(traj.parameters["species_names"])
+    diameters = np.asarray(traj.parameters["species_diameters_m"], dtype=float)
+    g = np.asarray(traj.parameters["gravity_m_s2"], dtype=float)
+    g_norm = float(np.linalg.norm(g))
+    if g_norm == 0:
+        raise ValueError("the gravity cell has no gravity")
+    prof = cell_profile(traj, degree=3)
+    comp = core_composition(traj.position, traj.diameter, traj.species, len(names),
+                            prof.z_min, prof.z_max)
+    d_bar = float(comp @ diameters)
+    drift, err = relative_drift(traj.position, traj.velocity, traj.diameter, traj.species,
+                                len(names), prof.z_min, prof.z_max, g / g_norm, n_blocks)
+    G = prof.log_shear_gradient or 0.0
+    corrected = shear_difference is not None and G != 0.0
+    scale = STANDARD_GRAVITY_M_S2 / g_norm
+    out = {"gravity_m_s2": g.tolist(), "log_shear_gradient_1_m": G, "d_bar_m": d_bar,
+           "rescaled_to_m_s2": STANDARD_GRAVITY_M_S2, "shear_part_removed": bool(corrected),
+           "composition": dict(zip(names, comp.tolist())), "species": {}}
+    for i, name in enumerate(names):
+        r, r_err = float(drift[i]), float(err[i])
+        if corrected:
+            s, s_err = shear_difference[name]
+            g_hat_z = g[2] / g_norm
+            r -= s * G * g_hat_z
+            r_err = float(np.hypot(r_err, s_err * G * g_hat_z))
+        out["species"][name] = {
+            "drift_m_s": {"value": float(drift[i]), "stderr": float(err[i])},
+            "difference_m2_s": {"value": d_bar * r * scale, "stderr": d_bar * r_err * scale}}
+    return out
+
+
+def gk_differences(result, attribute):
+    """{name: (X_i - X_bar, stderr)} for the Green-Kubo S or P of an `analyse_shear_cell` result."""
+    names = result["names"]
+    est = [getattr(result["species"][n], attribute) for n in names]
+    if any(e.value is None for e in est):
+        return None
+    values, errors = difference_from_mixture([e.value for e in est], [e.stderr for e in est],
+                                             [result["composition"][n] for n in names])
+    return {n: (float(v), float(e)) for n, v, e in zip(names, values, errors)}
+
+
+def cost_curve(traj, fractions=(0.125, 0.25, 0.5, 1.0), n_blocks=N_BLOCKS):
+    """Diffusion estimate on trajectory prefixes: [{fraction, particle_steps, species: {D, err}}]."""
+    rows = []
+    for fraction in fractions:
+        n = max(int(round(fraction * traj.n_frames)), 4 * n_blocks)
+        sub = _prefix(traj, n)
+        res = analyse_shear_cell(sub, n_blocks)
+        steps = int(sub.step[-1] - sub.step[0])
+        rows.append({"fraction": fraction, "n_frames": n,
+                     "particle_steps": int(sub.n_particles * steps),
+                     "species": {name: {"value": sc.diffusion.as_dict()["value"],
+                                        "stderr": sc.diffusion.as_dict()["stderr"],
+                                        "plateau_reached": sc.diffusion.plateau_reached}
+                                 for name, sc in res["species"].items()}})
+    return rows
+
+
+def _prefix(traj, n):
+    from dem.trajectory import Trajectory
+    return Trajectory(traj.time[:n], traj.step[:n], traj.position[:n], traj.velocity[:n],
+                      traj.species, traj.diameter, traj.box_edges, traj.parameters)

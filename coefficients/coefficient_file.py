@@ -1,0 +1,177 @@
+"""The coefficient file: one JSON document per material, read by the continuum stage.
+
+Layout (all values SI; the "units" block names them; {"value", "stderr"} pairs throughout):
+
+    material, material_sha256, trajectory_sha256, method = "green-kubo",
+    usable          false if any species' Green-Kubo integral did not plateau (see warnings)
+    warnings        list of strings
+    cutoff          {rule, n_sigma, rel_tol, n_blocks, values_s: {species: cutoff time or null}}
+    dem_conditions  {shear_rate_s (fitted here from the core profile, used for the scaling),
+                     shear_rate_s_trajectory, pressure_Pa, solid_fraction, cell_kind,
+                     composition (core volume fractions), d_bar_m, gravity_for_percolation_m_s2}
+    species.<name>  {diameter_m, diffusion_m2_s, diffusion_scaled, diffusion_tensor_m2_s (3x3),
+                     shear_segregation_m2_s, shear_segregation_scaled, percolation_m2_s,
+                     percolation_scaled, einstein_diffusion_m2_s, plateau_reached,
+                     cutoff_time_s, granular_temperature_m2_s2 (xx, yy, zz)}
+    cross_checks    {green_kubo_vs_einstein, shear_segregation, percolation, cost}
+    units, provenance
+
+A species without a plateau has null values and plateau_reached = false: the number is not
+given, so it cannot be used by mistake (the diagnostic running integral at the longest lag is
+kept as diffusion_m2_s.value_at_max_lag). Scaled values are value / (shear_rate_s * d_i^2).
+
+The file is written to a temporary name in the same directory and renamed, so a reader never
+sees a half-written file.
+"""
+
+import hashlib
+import json
+import os
+import subprocess
+
+import numpy as np
+
+from coefficients import greenkubo
+from coefficients.drift import agreement
+from coefficients.estimators import Estimate
+
+UNITS = {
+    "diameter_m": "m", "*_m2_s": "m2 s-1", "*_scaled": "1 (value / (shear_rate_s * diameter_m^2))",
+    "shear_rate_s": "s-1", "pressure_Pa": "Pa", "solid_fraction": "1", "cutoff_time_s": "s",
+    "granular_temperature_m2_s2": "m2 s-2", "drift_m_s": "m s-1", "log_shear_gradient_1_m": "m-1",
+    "particle_steps": "1 (particles x DEM steps)",
+}
+
+CUTOFF_RULE = ("first plateau: smallest lag t_k (k >= %d) with |I(t_j) - I(t_k)| <= "
+               "max(n_sigma * stderr(t_j), rel_tol * |I(t_k)|) for t_k <= t_j <= t_2k; value = mean of "
+               "I over [t_k, t_2k]; stderr over independent blocks; applied to the zz velocity "
+               "autocorrelation, the same cutoff used for the tensor and the energy-flux "
+               "correlation" % greenkubo.K_MIN)
+
+
+def sha256_of(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def code_version():
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        return subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def species_entry(name, sc, diameter, shear_rate):
+    factor = shear_rate * diameter**2
+    d = Estimate(sc.diffusion.value if sc.diffusion.plateau_reached else None,
+                 sc.diffusion.stderr if sc.diffusion.plateau_reached else None)
+    tensor = sc.diffusion_tensor if sc.diffusion.plateau_reached else np.full((3, 3), np.nan)
+    entry = {
+        "diameter_m": float(diameter),
+        "diffusion_m2_s": {**d.as_dict(), "value_at_max_lag": float(sc.diffusion.value_at_max_lag)},
+        "diffusion_scaled": d.scaled(factor).as_dict(),
+        "diffusion_tensor_m2_s": [[None if not np.isfinite(x) else float(x) for x in row]
+                                  for row in tensor],
+        "shear_segregation_m2_s": sc.shear_segregation.as_dict(),
+        "shear_segregation_scaled": sc.shear_segregation.scaled(factor).as_dict(),
+        "percolation_m2_s": sc.percolation.as_dict(),
+        "percolation_scaled": sc.percolation.scaled(factor).as_dict(),
+        "einstein_diffusion_m2_s": sc.einstein_diffusion.as_dict(),
+        "plateau_reached": bool(sc.diffusion.plateau_reached),
+        "cutoff_time_s": sc.diffusion.cutoff_time_s,
+        "granular_temperature_m2_s2": [float(x) for x in sc.theta],
+        "percolation_specific_force_m_s2": float(sc.extra["percolation_specific_force_m_s2"]),
+        "particles_per_block": [int(x) for x in sc.extra["particles_per_block"]],
+    }
+    return entry
+
+
+def einstein_check(result):
+    out = {"rule": "agree if |D_GK - D_E| <= 2 sqrt(stderr_GK^2 + stderr_E^2); both come from "
+                   "the same trajectory, so treating their errors as independent is conservative",
+           "species": {}}
+    for name, sc in result["species"].items():
+        gk, ein = sc.diffusion, sc.einstein_diffusion
+        gk_v = gk.value if gk.plateau_reached else None
+        out["species"][name] = {
+            "green_kubo_m2_s": {"value": gk_v, "stderr": gk.stderr if gk_v is not None else None},
+            "einstein_m2_s": ein.as_dict(), "fit_window_s": sc.einstein_fit_window_s,
+            "agree": agreement(gk_v, gk.stderr, ein.value, ein.stderr)}
+    return out
+
+
+def direct_check(gk_diff, direct, label):
+    """Compare Green-Kubo X_i - X_bar with the direct measurement, per species."""
+    if direct is None:
+        return {"available": False,
+                "reason": f"no {label} trajectory was given to the coefficients stage"}
+    out = {"available": True, **{k: v for k, v in direct.items() if k != "species"},
+           "rule": "agree if the differences X_i - X_bar agree within 2 combined stderr",
+           "species": {}}
+    disagreements = []
+    for name, measured in direct["species"].items():
+        dm = measured["difference_m2_s"]
+        gk = gk_diff[name] if gk_diff is not None else (None, None)
+        ok = agreement(gk[0], gk[1], dm["value"], dm["stderr"])
+        out["species"][name] = {"green_kubo_difference_m2_s": {"value": gk[0], "stderr": gk[1]},
+                                **measured, "agree": ok}
+        if ok is False:
+            disagreements.append(name)
+    out["disagree"] = disagreements
+    return out
+
+
+def build_document(material, material_sha256, trajectory_sha256, traj_parameters, result,
+                   checks, cost=None, extra_hashes=None):
+    names = result["names"]
+    rate = result["profile"].shear_rate
+    species = {n: species_entry(n, result["species"][n], result["diameters"][n], rate) for n in names}
+    warnings = [f"{n}: Green-Kubo integral did not plateau within the longest lag "
+                f"({result['blocks'][n].vacf.shape[-1] * result['dt']:.3g} s); values withheld, "
+                "run a longer DEM trajectory" for n in names if not species[n]["plateau_reached"]]
+    for label in ("shear_segregation", "percolation"):
+        for n in checks.get(label, {}).get("disagree", []):
+            warnings.append(f"{n}: Green-Kubo {label} disagrees with the direct measurement")
+    return {
+        "material": material, "material_sha256": material_sha256,
+        "trajectory_sha256": trajectory_sha256, "trajectory_sha256_cross_checks": extra_hashes or {},
+        "method": "green-kubo", "usable": all(species[n]["plateau_reached"] for n in names),
+        "warnings": warnings,
+        "cutoff": {"rule": CUTOFF_RULE, "n_sigma": greenkubo.N_SIGMA, "rel_tol": greenkubo.REL_TOL,
+                   "n_blocks": int(result["blocks"][names[0]].vacf.shape[0]),
+                   "values_s": {n: species[n]["cutoff_time_s"] for n in names}},
+        "dem_conditions": {
+            "shear_rate_s": float(rate),
+            "shear_rate_s_trajectory": _float(traj_parameters.get("shear_rate_s")),
+            "pressure_Pa": _float(traj_parameters.get("pressure_Pa")),
+            "solid_fraction": _float(traj_parameters.get("solid_fraction")),
+            "cell_kind": str(traj_parameters.get("cell_kind", "shear")),
+            "core_z_m": [result["profile"].z_min, result["profile"].z_max],
+            "composition": {n: float(result["composition"][n]) for n in names},
+            "d_bar_m": float(result["d_bar"]),
+            "gravity_for_percolation_m_s2": result["gravity_for_percolation_m_s2"]},
+        "species": species,
+        "cross_checks": {**checks, "cost": cost or []},
+        "units": UNITS,
+        "provenance": {"code_version": code_version(), "numpy": np.__version__},
+    }
+
+
+def _float(x):
+    return None if x is None else float(x)
+
+
+def write_atomic(path, document):
+    """Write JSON to `path` via a temporary file in the same directory and os.replace."""
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    tmp = os.path.join(directory, f".{os.path.basename(path)}.partial")
+    with open(tmp, "w") as f:
+        json.dump(document, f, indent=1, allow_nan=False)
+        f.write("\n")
+    os.replace(tmp, path)
