@@ -1,0 +1,133 @@
+"""Schema of a scene file (cases/<scene>.yaml): every key with its type, unit, default, allowed
+range and meaning. `continuum.case.load_case` validates a scene against it before any work.
+
+Each entry is Field(kind, unit, default, low, high, doc) or a choice list. REQUIRED marks keys
+without a default. Ranges are open `(` or closed `[` as written in `bounds`. Units are SI; angles
+in degrees in the file (converted to radians by the loader).
+"""
+
+from dataclasses import dataclass
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Field:
+    kind: str              # "float", "int", "str", "bool", "floats", "strs", "float_lists", "choice"
+    unit: str
+    default: object
+    doc: str
+    low: float = None
+    high: float = None
+    bounds: str = "()"     # "()" open, "[]" closed, "[)" or "(]"
+    choices: tuple = ()
+    nullable: bool = False
+
+    def range_text(self):
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.low is None and self.high is None:
+            return "any"
+        lo = "-inf" if self.low is None else repr(self.low)
+        hi = "inf" if self.high is None else repr(self.high)
+        return f"{self.bounds[0]}{lo}, {hi}{self.bounds[1]}"
+
+
+F = Field
+SCHEMA = {
+    "name": F("str", "-", REQUIRED, "Scene name; also the name of its result files."),
+    "description": F("str", "-", "", "Free text: what the scene is and where its numbers come from."),
+    "material": F("str", "-", REQUIRED, "DEM material file dem/materials/<material>.yaml whose "
+                  "coefficients this scene uses in 'file' coefficient mode."),
+    "geometry": {
+        "cylinder_height_m": F("float", "m", REQUIRED, "Height of the cylindrical section.", 0.0, 100.0, "(]"),
+        "cylinder_diameter_m": F("float", "m", REQUIRED, "Diameter of the cylindrical section.", 0.0, 100.0, "(]"),
+        "cone_height_m": F("float", "m", 0.0, "Height of the conical section below the cylinder; 0 "
+                           "for a flat-bottomed hopper.", 0.0, 100.0, "[]"),
+        "outlet_diameter_m": F("float", "m", REQUIRED, "Diameter of the central circular outlet.", 0.0, 100.0, "(]"),
+        "cone_half_angle_deg": F("float", "deg", None, "Half-angle of the cone from the vertical. "
+                                 "Default null: the cone closes on the outlet. A smaller angle leaves a "
+                                 "flat ledge around the outlet (an insert).", 0.0, 90.0, "()", nullable=True),
+    },
+    "mixture": {
+        "species": F("strs", "-", REQUIRED, "Names of the size classes, coarse to fine, as in the material file."),
+        "diameters_m": F("floats", "m", REQUIRED, "Particle diameter of each species.", 0.0, 1.0, "(]"),
+        "weight_fractions": F("floats", "-", REQUIRED, "Weight fraction of each species in the fill; "
+                              "they sum to 1.", 0.0, 1.0, "[]"),
+        "solid_density_kg_m3": F("float", "kg m-3", REQUIRED, "Density of the particles' solid.", 0.0, 30000.0, "(]"),
+        "max_packing_fraction": F("float", "-", 0.66, "Maximum solids volume fraction phi_max.", 0.0, 1.0, "()"),
+        "angle_of_repose_deg": F("float", "deg", REQUIRED, "Angle of repose phi.", 0.0, 90.0, "()"),
+        "air_density_kg_m3": F("float", "kg m-3", 1.2, "Density of the interstitial air.", 0.0, 100.0, "[]"),
+        "air_viscosity_Pa_s": F("float", "Pa s", 1.8e-5, "Viscosity of the air.", 0.0, 1.0, "[]"),
+    },
+    "fill": {
+        "surface": F("choice", "-", "flat", "Top of the fill: flat, or a heap at the angle of repose "
+                     "with its rim on the wall.", choices=("flat", "heap")),
+        "rim_height_m": F("float", "m", None, "Height of the fill at the wall. Default null: the top of "
+                          "the cylindrical section.", 0.0, 100.0, "(]", nullable=True),
+        "solids_fraction": F("float", "-", None, "Solids volume fraction of the fill. Default null: "
+                             "the maximum packing fraction.", 0.0, 1.0, "(]", nullable=True),
+        "composition": F("choice", "-", "uniform", "Initial composition: uniform (mixture.weight_fractions "
+                         "everywhere), compartments (segregation-tester profile, axis to wall), or "
+                         "table (weight fractions at radii).", choices=("uniform", "compartments", "table")),
+        "compartment_weight_fractions": F("float_lists", "-", None, "For composition: compartments. One "
+                                          "list of species weight fractions per compartment, from the "
+                                          "axis to the wall (equal radial widths).", 0.0, 1.0, "[]", nullable=True),
+        "table_radius_m": F("floats", "m", None, "For composition: table. Radii of the table rows.",
+                            0.0, 100.0, "[]", nullable=True),
+        "table_weight_fractions": F("float_lists", "-", None, "For composition: table. Species weight "
+                                    "fractions at each table radius (interpolated linearly in r).",
+                                    0.0, 1.0, "[]", nullable=True),
+        "composition_source": F("str", "-", "", "Where the fill composition comes from, and what is assumed."),
+    },
+    "discharge": {
+        "mode": F("choice", "-", "controlled", "controlled: material pulled out at flow_rate_m3_s; "
+                  "free_fall: the correlation 0.58 g^0.5 d_out^2.5 (tan a)^-0.35.",
+                  choices=("controlled", "free_fall")),
+        "flow_rate_m3_s": F("float", "m3 s-1", None, "Volumetric discharge rate (controlled mode).",
+                            0.0, 10.0, "(]", nullable=True),
+        "dilation_ratio": F("float", "-", 0.1, "drho/rho_fl, the bulk-density change at the onset of "
+                            "flow over the flowing density (paper: 0.1).", 0.0, 1.0, "(]"),
+        "kinematic_constant_m": F("float", "m", None, "Kinematic constant B. Default null: the number-mean "
+                                  "particle diameter (the paper's choice).", 0.0, 1.0, "(]", nullable=True),
+        "gravity_m_s2": F("float", "m s-2", 9.81, "Gravitational acceleration.", 0.0, 100.0, "(]"),
+    },
+    "mesh": {
+        "n_r": F("int", "-", REQUIRED, "Cells across the radius (paper's mesh, Table 1).", 2, 4000, "[]"),
+        "n_z": F("int", "-", REQUIRED, "Cells over the height of the domain (to the heap apex).", 2, 8000, "[]"),
+        "refinement": F("int", "-", 1, "Multiplies n_r and n_z (mesh studies).", 1, 64, "[]"),
+    },
+    "report": {
+        "boundary_times_s": F("floats", "s", None, "Times at which the stagnant-zone boundary is written. "
+                              "Default null: ten times spread over the discharge.", 0.0, 1e7, "[]", nullable=True),
+        "width_height_m": F("float", "m", None, "Height at which the flowing-zone width is tracked. "
+                            "Default null: half the fill height.", 0.0, 100.0, "(]", nullable=True),
+        "n_times": F("int", "-", 401, "Samples of the time series (widths, surface) over the discharge.", 2, 100000, "[]"),
+    },
+    "physics": {
+        "flow_closure": F("choice", "-", "kinematic", "Velocity field: kinematic (Nedderman-Tuzun field "
+                          "in the flowing zone) or momentum (bulk momentum with pseudo-viscosity).",
+                          choices=("kinematic", "momentum")),
+        "segregation": F("bool", "-", True, "Solve the species equations with segregation fluxes "
+                         "(ignored for a single species)."),
+        "coefficients": F("choice", "-", "paper", "Segregation coefficients: paper (constants below, "
+                          "m2/s), scaled (dimensionless values times gamma_dot d^2), or file (the "
+                          "material's coefficient file from the coefficients stage).",
+                          choices=("paper", "scaled", "file")),
+        "diffusion_m2_s": F("floats", "m2 s-1", None, "Paper mode: diffusion coefficient per species.",
+                            0.0, 1.0, "[]", nullable=True),
+        "shear_segregation_m2_s": F("floats", "m2 s-1", None, "Paper mode: shear-induced segregation "
+                                    "coefficient per species.", 0.0, 1.0, "[]", nullable=True),
+        "percolation_m2_s": F("floats", "m2 s-1", None, "Paper mode: percolation coefficient per species.",
+                              0.0, 1.0, "[]", nullable=True),
+        "mu_max_Pa_s": F("float", "Pa s", 1e6, "Pseudo-viscosity of stagnant material (paper: 1e6).", 0.0, 1e15, "(]"),
+        "lateral_pressure_ratio": F("float", "-", 0.4, "Janssen's K for the stress state at rest.", 0.0, 1.0, "(]"),
+        "wall_friction_coefficient": F("float", "-", 0.3, "Wall friction mu_w for the stress state at rest.", 0.0, 2.0, "(]"),
+    },
+    "time": {
+        "max_step_s": F("float", "s", 1e-3, "Largest time step (paper: 1e-3 s).", 0.0, 10.0, "(]"),
+        "cfl": F("float", "-", 0.5, "Transport Courant number that sets the adaptive step.", 0.0, 1.0, "(]"),
+        "end_time_s": F("float", "s", None, "Simulated time. Default null: 5% past the predicted end "
+                        "of discharge.", 0.0, 1e7, "(]", nullable=True),
+    },
+}

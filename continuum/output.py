@@ -1,0 +1,70 @@
+"""Result files of a scene: one HDF5 file and a small summary.json beside it.
+
+Both are written under temporary names and renamed only when complete, so an interrupted or failed
+run never leaves a file that looks finished. Every HDF5 file carries the merged case parameters
+(YAML text), the code version, and a unit attribute on every dataset.
+"""
+
+import json
+import os
+import subprocess
+from datetime import datetime, timezone
+from pathlib import Path
+
+import h5py
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def code_version():
+    """Git commit of the checkout (with '-dirty' when it has uncommitted changes), or 'unknown'."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
+                                text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return commit + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _write_group(group, data):
+    """Write a nested dict {name: (array, unit) | dict | scalar-attr} into an HDF5 group."""
+    for name, value in data.items():
+        if isinstance(value, dict):
+            _write_group(group.require_group(name), value)
+        elif isinstance(value, tuple):
+            array, unit = value
+            ds = group.create_dataset(name, data=np.asarray(array))
+            ds.attrs["unit"] = unit
+        else:
+            group.attrs[name] = value
+
+
+def write_result(path, case, groups, attrs=None):
+    """Write a scene result. `groups` is {group: {dataset: (array, unit), attr: scalar, ...}}."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".partial")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["scene"] = case.name
+        f.attrs["code_version"] = code_version()
+        f.attrs["created_utc"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+        f.attrs["units"] = "SI: m, s, kg, Pa; each dataset has a 'unit' attribute"
+        for key, value in (attrs or {}).items():
+            f.attrs[key] = value
+        f.create_group("case").attrs["parameters_yaml"] = yaml.safe_dump(case.params, sort_keys=False)
+        f["case"].attrs["source"] = case.source
+        _write_group(f, groups)
+    os.replace(tmp, path)
+
+
+def write_summary(path, summary):
+    """Write the headline numbers as JSON (keys name quantity and unit)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".partial")
+    tmp.write_text(json.dumps(summary, indent=2, sort_keys=False) + "\n")
+    os.replace(tmp, path)
