@@ -1,0 +1,182 @@
+"""Shear-cell geometry and initial configuration (SI units: m, kg, s).
+
+Plane Couette cell: periodic in x and y, walls normal to z, flow along x. Flat primitive walls slip
+and do not shear the bed (measured with this LIGGGHTS build), and so does a single touching square
+layer of the smallest grains: a bed of coarse grains slides over its shallow bumps, the shear band
+locks to one wall and the other slips (measured: lytag_binary, quick cell). Each wall is therefore
+two layers of glued spheres moved as one rigid body:
+
+* a rough layer of the largest grains (d_max) on a square lattice of spacing ~1.5 d_max, facing the
+  bed: grains of every size sit in its hollows, and fines reach down between its spheres;
+* behind it a sealing layer of the smallest grains (d_min), touching, on a square lattice: its holes
+  are 0.41 d_min wide, so no mobile grain can leave the cell.
+
+Wall atoms all carry the mass of one d_max grain of the material (the sealing spheres are made
+denser), so that the equal force per atom that keeps the top wall rigid (fix aveforce) gives equal
+accelerations. The wall's reference height (the "wall band centre" of the trajectory) is the
+centre plane of its rough layer. The box side L is a multiple of both lattice spacings.
+
+Counts. Weight fractions w_i become number fractions x_i = (w_i / d_i^3) / sum_j (w_j / d_j^3)
+(equal solid density), rounded to exact integers that sum to the requested count by the largest-
+remainder rule; LIGGGHTS reads exactly these particles from a data file, so the counts per species
+are exact (no insertion by mass flow rate).
+
+Size of the box. L^2 = V_solid / (phi_guess * gap), phi_guess = 0.6, so that the compacted bed fills
+the target gap; L is at least 3 d_max so that the largest grains do not interact with their own
+periodic images across one grain. The actual gap is set by the confining pressure.
+
+Initial packing: random sequential addition (largest first) at solid fraction 0.3 between the walls,
+seeded (a prime above 10000), so the same material file gives the same start. Compaction from 0.3 to
+~0.6 is done by the pressure-controlled top wall in LIGGGHTS.
+
+Time step: a fraction 0.2 of the Rayleigh time of the smallest grain,
+T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), G = E / (2 (1 + nu)) (stable with this build;
+Hertz contact times are several T_R at these speeds).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PHI_GUESS = 0.6          # compacted solid fraction used to size the box
+PHI_LOOSE = 0.3          # solid fraction of the initial random packing
+RAYLEIGH_FRACTION = 0.2  # time step / Rayleigh time
+MIN_SIDE_DIAMETERS = 3.0
+ROUGH_SPACING_DIAMETERS = 1.5  # rough-layer lattice spacing / d_max
+
+
+def rayleigh_time(diameter, density, youngs_modulus, poisson):
+    """Rayleigh wave time across a sphere of `diameter` (m) -> s."""
+    shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson))
+    return np.pi * 0.5 * diameter * np.sqrt(density / shear_modulus) / (0.1631 * poisson + 0.8766)
+
+
+def species_counts(diameters, weight_fractions, total):
+    """Exact particle count per species from weight fractions (largest-remainder rounding)."""
+    d = np.asarray(diameters, dtype=float)
+    w = np.asarray(weight_fractions, dtype=float)
+    x = (w / d**3) / np.sum(w / d**3)
+    raw = x * total
+    counts = np.floor(raw).astype(int)
+    order = np.argsort(-(raw - counts), kind="stable")
+    counts[order[: total - counts.sum()]] += 1
+    return counts
+
+
+@dataclass
+class Cell:
+    """Everything about the cell LIGGGHTS needs, in SI units."""
+
+    side: float                 # L, box length in x and y, m
+    z_hi: float                 # top of the (fixed) box, m; bottom at z = 0
+    seal_diameter: float        # d_min, sealing layer, m
+    rough_diameter: float       # d_max, rough layer, m
+    n_seal: int                 # sealing spheres per side of the lattice
+    n_rough: int                # rough spheres per side of the lattice
+    z_bottom_wall: float        # centres of the bottom rough layer, m
+    z_top_wall: float           # initial centres of the top rough layer, m
+    counts: np.ndarray          # (n_species,) mobile particles per species
+    positions: np.ndarray       # (n, 3) initial mobile positions, m
+    species: np.ndarray         # (n,) species index of each mobile particle (ids 1..n in order)
+    diameters: np.ndarray       # (n,) m
+    timestep: float             # s
+
+    @property
+    def wall_area(self):
+        return self.side * self.side
+
+    @property
+    def n_wall_atoms(self):
+        """Atoms in one wall (both layers)."""
+        return self.n_seal**2 + self.n_rough**2
+
+    @property
+    def wall_diameter(self):
+        """Diameter of the spheres facing the bed (the rough layer), m."""
+        return self.rough_diameter
+
+
+def _random_packing(diam, side, z_lo, z_hi, rng, max_tries=20000):
+    """Random sequential addition of spheres (given order) in [0,side)^2 x [z_lo, z_hi], periodic x, y."""
+    pos = np.empty((len(diam), 3))
+    for k, d in enumerate(diam):
+        r = 0.5 * d
+        for _ in range(max_tries):
+            p = np.array([rng.uniform(0, side), rng.uniform(0, side), rng.uniform(z_lo + r, z_hi - r)])
+            if k == 0:
+                break
+            delta = pos[:k] - p
+            delta[:, :2] -= side * np.round(delta[:, :2] / side)     # minimum image in x, y
+            if np.all(np.einsum("ij,ij->i", delta, delta) >= (0.5 * (diam[:k] + d)) ** 2):
+                break
+        else:
+            raise RuntimeError(f"random packing: no room for particle {k} (d = {d} m) after {max_tries} tries")
+        pos[k] = p
+    return pos
+
+
+def build_cell(material, particle_count, gap, seed):
+    """Box, walls, exact species counts and a seeded loose initial packing for `material`."""
+    species = material["species"]
+    d_species = np.array([s["diameter_m"] for s in species])
+    counts = species_counts(d_species, [s["weight_fraction"] for s in species], particle_count)
+    # mobile ids 1..n are grouped by species in the file's order; the packing inserts the largest
+    # first so the big grains find room, positions are random (seeded)
+    species_of = np.repeat(np.arange(len(species)), counts)
+    diameters = d_species[species_of]
+    d_s, d_r = float(d_species.min()), float(d_species.max())
+    v_solid = float(np.sum(np.pi / 6.0 * diameters**3))
+    side = max(np.sqrt(v_solid / (PHI_GUESS * gap)), MIN_SIDE_DIAMETERS * d_r)
+    n_seal = int(np.ceil(side / d_s))
+    side = n_seal * d_s
+    n_rough = max(1, int(round(side / (ROUGH_SPACING_DIAMETERS * d_r))))
+    height_loose = v_solid / (PHI_LOOSE * side * side)
+    z_bottom = d_s + 0.5 * d_r                 # rough layer rests on the sealing layer
+    z_lo_mobile = z_bottom + 0.5 * d_r
+    z_hi_mobile = z_lo_mobile + height_loose
+    z_top = z_hi_mobile + 0.5 * d_r
+    rng = np.random.default_rng(seed)
+    order = np.argsort(-diameters, kind="stable")
+    positions = np.empty((len(diameters), 3))
+    positions[order] = _random_packing(diameters[order], side, z_lo_mobile, z_hi_mobile, rng)
+    rho = material["solid_density_kg_m3"]
+    dt = RAYLEIGH_FRACTION * rayleigh_time(d_s, rho, material["youngs_modulus_Pa"], material["poisson_ratio"])
+    return Cell(side=side, z_hi=z_top + 0.5 * d_r + d_s + 0.5 * d_r, seal_diameter=d_s, rough_diameter=d_r,
+                n_seal=n_seal, n_rough=n_rough, z_bottom_wall=z_bottom, z_top_wall=z_top, counts=counts,
+                positions=positions, species=species_of, diameters=diameters, timestep=float(dt))
+
+
+def _lattice(n, side):
+    grid = (np.arange(n) + 0.5) * (side / n)
+    gx, gy = np.meshgrid(grid, grid, indexing="ij")
+    return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+def write_data_file(path, cell, density):
+    """LIGGGHTS data file (atom_style granular: id type diameter density x y z).
+
+    Types: 1..n_species mobile grains, n_species+1 bottom wall, n_species+2 top wall (both layers).
+    Mobile ids first, 1..n. Wall atoms all have the mass of a d_max grain of `density` (kg m-3)."""
+    n_species = len(cell.counts)
+    mass = density * np.pi / 6.0 * cell.rough_diameter**3
+    n_mobile = len(cell.diameters)
+    lines = []
+    for i in range(n_mobile):
+        x, y, z = cell.positions[i]
+        lines.append(f"{i + 1} {cell.species[i] + 1} {cell.diameters[i]:.9e} {density:.6e} {x:.9e} {y:.9e} {z:.9e}")
+    next_id = n_mobile + 1
+    d_s, d_r = cell.seal_diameter, cell.rough_diameter
+    seal_gap = 0.5 * d_r + 0.5 * d_s            # rough-layer centre to sealing-layer centre
+    layers = ((n_species + 1, cell.z_bottom_wall - seal_gap, d_s, cell.n_seal),
+              (n_species + 1, cell.z_bottom_wall, d_r, cell.n_rough),
+              (n_species + 2, cell.z_top_wall, d_r, cell.n_rough),
+              (n_species + 2, cell.z_top_wall + seal_gap, d_s, cell.n_seal))
+    for wall_type, z, d, n in layers:
+        rho = mass / (np.pi / 6.0 * d**3)
+        for x, y in _lattice(n, cell.side):
+            lines.append(f"{next_id} {wall_type} {d:.9e} {rho:.6e} {x:.9e} {y:.9e} {z:.9e}")
+            next_id += 1
+    header = (f"LIGGGHTS data file: shear cell (SI units)\n\n{next_id - 1} atoms\n{n_species + 2} atom types\n\n"
+              f"0 {cell.side:.9e} xlo xhi\n0 {cell.side:.9e} ylo yhi\n0 {cell.z_hi:.9e} zlo zhi\n\nAtoms\n\n")
+    with open(path, "w") as f:
+        f.write(header + "\n".join(lines) + "\n")

@@ -1,0 +1,136 @@
+"""The LIGGGHTS shear-cell deck: run schedule and rendering of dem/templates/shear_cell.in (SI units).
+
+Run schedule. The nominal shear rate is gamma_0 = 2 U / gap (wall speed U, target gap from the
+material file). The quick size uses a smaller gap and scales U with it, so gamma_0 (and the
+inertial number) is the same in both sizes. Every phase is given in strain units of gamma_0:
+
+* compaction: the top wall, loaded with p A and damped so that its free-fall speed under that load
+  is V_COMPACT = 0.5 m/s (fast, yet impacts at 0.5 m/s give transient overlaps of ~2 % d with the
+  softened modulus), travels from the loose packing to the bed; then COMPACT_RELAX_S of rest.
+  The damping stays on while shearing: at steady state the mean wall speed along z is zero, so it
+  does not change the mean normal stress, it only damps the wall's rattle.
+* shearing to steady state: `steady_strain` (the driver checks that it was reached);
+* sampling: `sample_strain`, dumped every `dump_strain` (see SIZES for the choice).
+
+Cell kinds (all start from the same compaction):
+
+* ``shear``: plain Couette cell, no body force.
+* ``shear_gradient``: a uniform acceleration a along +x on the mobile grains from the start of
+  shearing. Momentum balance d(tau_xz)/dz = -rho_b a makes the stress ratio tau/p vary linearly
+  across the gap by rho_b a gap / p; through the dense-flow rheology mu(I) the shear rate varies
+  across the gap: an imposed shear-rate gradient. The walls (prescribed speeds) take up the net
+  force.
+* ``gravity``: gravity g along -z (across the gap, towards the bottom wall) on the mobile grains
+  from the start of shearing, so fines percolate towards the bottom wall. The top wall still
+  carries p; the bottom wall carries p + rho_b g gap.
+"""
+
+from pathlib import Path
+from string import Template
+
+import numpy as np
+
+TEMPLATE = Path(__file__).parent / "templates" / "shear_cell.in"
+CELL_KINDS = ("shear", "shear_gradient", "gravity")
+V_COMPACT = 0.5          # m/s, terminal speed of the loaded, damped top wall during compaction
+COMPACT_RELAX_S = 0.02   # s of rest after the wall has reached the bed
+THERMO_LINES = 40        # thermo output lines per run phase, roughly
+
+# Run lengths in strain units of the nominal shear rate 2U/gap. The velocity autocorrelation of
+# these cells decays (1/e) in ~0.03 strain units (measured: ~3 ms at 10 1/s, lytag_binary), so the
+# plain cell is dumped every 0.002 (0.2 ms at 10 1/s, ~1/13 of the decay time) for Green-Kubo
+# integrals. The variant cells serve direct drift measurements (mean displacement of each species
+# over many strain units), which need long runs but not the short-time correlation: they are
+# dumped 10x less often and run 5x longer.
+SIZES = {
+    "default": {
+        "shear": {"steady_strain": 5.0, "sample_strain": 8.0, "dump_strain": 0.002},
+        "variant": {"steady_strain": 5.0, "sample_strain": 40.0, "dump_strain": 0.02},
+    },
+    "quick": {
+        "shear": {"steady_strain": 3.0, "sample_strain": 3.0, "dump_strain": 0.0025},
+        "variant": {"steady_strain": 3.0, "sample_strain": 6.0, "dump_strain": 0.01},
+    },
+}
+
+
+def run_conditions(material, size):
+    """Particle count, target gap, wall speed (m/s) and nominal shear rate (1/s) for a size."""
+    if size not in SIZES:
+        raise ValueError(f"size = {size!r}: must be one of {list(SIZES)}")
+    c = material["conditions"]
+    gap = c["gap_m"] if size == "default" else c["quick_gap_m"]
+    count = c["particle_count"] if size == "default" else c["quick_particle_count"]
+    shear_rate = 2.0 * c["wall_speed_m_s"] / c["gap_m"]
+    return {"particle_count": count, "gap_m": gap, "wall_speed_m_s": 0.5 * shear_rate * gap,
+            "nominal_shear_rate_s": shear_rate}
+
+
+def body_acceleration(material, cell_kind):
+    """Uniform body acceleration (3,) m/s^2 on the mobile grains for a cell kind."""
+    if cell_kind not in CELL_KINDS:
+        raise ValueError(f"cell_kind = {cell_kind!r}: must be one of {list(CELL_KINDS)}")
+    c = material["conditions"]
+    if cell_kind == "shear_gradient":
+        return np.array([c["gradient_accel_m_s2"], 0.0, 0.0])
+    if cell_kind == "gravity":
+        return np.array([0.0, 0.0, -c["gravity_m_s2"]])
+    return np.zeros(3)
+
+
+def schedule(cell, conditions, size, cell_kind="shear"):
+    """Step counts of the run phases and the dump interval (steps)."""
+    dt = cell.timestep
+    gamma = conditions["nominal_shear_rate_s"]
+    travel = max(cell.z_top_wall - cell.z_bottom_wall - conditions["gap_m"], 0.0)
+    n_compact = int(np.ceil((1.5 * travel / V_COMPACT + COMPACT_RELAX_S) / dt))
+    s = SIZES[size]["shear" if cell_kind == "shear" else "variant"]
+    dump_every = max(1, int(round(s["dump_strain"] / gamma / dt)))
+    n_steady = int(np.ceil(s["steady_strain"] / gamma / dt))
+    n_sample = dump_every * int(np.ceil(s["sample_strain"] / gamma / dt / dump_every))
+    return {"n_compact": n_compact, "n_steady": n_steady, "n_sample": n_sample, "dump_every": dump_every}
+
+
+def render_deck(material, cell, conditions, steps, cell_kind, n_procs, data_file, dump_file, wall_file):
+    """The deck text for one run. `steps` from `schedule`; file names as LIGGGHTS should see them."""
+    n_species = len(material["species"])
+    n_types = n_species + 2
+    p = material["conditions"]["pressure_Pa"]
+    n_w = cell.n_wall_atoms
+    # centre of mass of a wall (equal-mass atoms) -> centre plane of its rough layer
+    seal_gap = 0.5 * (cell.rough_diameter + cell.seal_diameter)
+    xcm_offset = seal_gap * cell.n_seal**2 / cell.n_wall_atoms
+
+    def per_type(value):
+        return " ".join([f"{value:.6g}"] * n_types)
+
+    def per_pair(value):
+        return " ".join([f"{value:.6g}"] * (n_types * n_types))
+
+    accel = body_acceleration(material, cell_kind)
+    if np.any(accel):
+        mag = float(np.linalg.norm(accel))
+        unit = accel / mag
+        body = (f"# {cell_kind} cell: uniform body acceleration {mag:.6g} m/s^2 on the mobile grains\n"
+                f"fix body mobile gravity {mag:.6g} vector {unit[0]:.6g} {unit[1]:.6g} {unit[2]:.6g}")
+    else:
+        body = "# plain shear cell: no body force"
+    values = {
+        "material_name": material["name"], "cell_kind": cell_kind, "n_species": n_species,
+        "species_names": ", ".join(s["name"] for s in material["species"]),
+        "bottom_type": n_species + 1, "top_type": n_species + 2, "n_types": n_types,
+        "mobile_types": " ".join(str(t) for t in range(1, n_species + 1)),
+        "n_procs": n_procs, "data_file": data_file, "dump_file": dump_file, "wall_file": wall_file,
+        "skin_m": f"{0.5 * cell.seal_diameter:.6g}", "xcm_offset_m": f"{xcm_offset:.9g}",
+        "youngs": per_type(material["youngs_modulus_Pa"]), "poisson": per_type(material["poisson_ratio"]),
+        "restitution": per_pair(material["restitution"]), "friction": per_pair(material["friction"]),
+        "rolling": per_pair(material["rolling_friction"]),
+        "timestep_s": f"{cell.timestep:.9g}",
+        "wall_damping_kg_s": f"{p * cell.wall_area / (n_w * V_COMPACT):.9g}",
+        "wall_force_per_atom_N": f"{-p * cell.wall_area / n_w:.9g}",
+        "wall_area_m2": f"{cell.wall_area:.9g}",
+        "wall_speed_m_s": f"{conditions['wall_speed_m_s']:.9g}",
+        "thermo_every": max(1, steps["n_steady"] // THERMO_LINES),
+        "body_force": body, **steps,
+    }
+    return Template(TEMPLATE.read_text()).substitute(values)

@@ -1,0 +1,27 @@
+# A material a user might bring: a binary mixture of soda-lime glass beads, 2:1 size ratio.
+# Units: SI (kg, m, s, Pa). Schema and allowed ranges: dem/material_file.py.
+name: glass_beads
+description: >
+  Soda-lime glass beads 4 mm and 2 mm, 50/50 wt%. Smooth, nearly elastic spheres: low friction,
+  high restitution, almost no rolling resistance. Not one of the paper's materials.
+solid_density_kg_m3: 2500.0
+# Softened Young's modulus (real glass ~63 GPa). Denser grains load contacts no harder at a given
+# pressure, so the same 5 MPa keeps overlaps < 0.5 % d at 1 kPa (see lytag_binary.yaml).
+youngs_modulus_Pa: 5.0e6
+poisson_ratio: 0.22
+restitution: 0.9
+friction: 0.25
+rolling_friction: 0.01
+species:
+  - {name: coarse, diameter_m: 4.0e-3, weight_fraction: 0.5}
+  - {name: fine, diameter_m: 2.0e-3, weight_fraction: 0.5}
+conditions:
+  pressure_Pa: 1000.0     # same flowing-zone stress as the paper's hoppers
+  wall_speed_m_s: 0.175   # nominal 2U/gap = 10 1/s; I ~ 0.06 for these denser grains
+  gap_m: 0.035            # ~9 coarse diameters
+  particle_count: 2500
+  quick_gap_m: 0.025
+  quick_particle_count: 500
+  gravity_m_s2: 9.81
+  gradient_accel_m_s2: 1.9  # rho_b a gap / p ~ 0.1 with rho_b ~ 1500 kg/m3
+  seed: 10039

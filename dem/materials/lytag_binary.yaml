@@ -1,0 +1,40 @@
+# Lytag 60-40 binary mixture of the paper's section 6.2 (flat-bottomed hopper), 2:1 size ratio.
+# Units: SI (kg, m, s, Pa). Schema and allowed ranges: dem/material_file.py.
+name: lytag_binary
+description: >
+  Lytag (sintered pulverised-fuel-ash aggregate) 5.2/2.6 mm, 40/60 wt%, as in Table 1 of the paper.
+  Rounded, rough-surfaced porous grains: high sliding friction, some rolling resistance for shape.
+# 825 kg/m3 is the paper's value as used in its continuum model (Table 1, "solids density").
+# Real lytag particle density is higher (~1300-1500 kg/m3); we keep the paper's value so the DEM
+# cell and the continuum scene describe the same material.
+solid_density_kg_m3: 825.0
+# Softened Young's modulus (real lytag: GPa). At 1 kPa confinement 5 MPa keeps the typical Hertz
+# overlap below ~0.5 % of a diameter (stiffness number (E*/p)^(2/3) ~ 200), where dense-flow
+# rheology is insensitive to stiffness, while the Rayleigh time step is ~30x that of a 5 GPa grain.
+youngs_modulus_Pa: 5.0e6
+poisson_ratio: 0.25
+restitution: 0.5          # porous ceramic aggregate, dissipative impacts
+friction: 0.6             # rough sintered surface
+rolling_friction: 0.1     # CDT rolling resistance standing in for non-sphericity
+species:                  # coarse to fine; names are used by the continuum scenes
+  - {name: coarse, diameter_m: 5.2e-3, weight_fraction: 0.4}
+  - {name: fine, diameter_m: 2.6e-3, weight_fraction: 0.6}
+conditions:
+  # Flowing channel of the 0.55 m flat-bottomed hopper, mid-height: Janssen stress
+  # rho_b g D / (4 mu_w K) (1 - exp(-4 mu_w K z / D)) ~ 1.6 kPa with rho_b ~ 500 kg/m3, mu_w K ~ 0.16,
+  # z ~ 0.4 m; the flowing core is partly unloaded by arching, so 1 kPa.
+  pressure_Pa: 1000.0
+  # Nominal shear rate 2U/gap = 10 1/s: inertial number I = gamma_dot d / sqrt(p / rho_s) ~ 0.03,
+  # the dense regime of the channel edge (Q = 2.8e-3 m3/s gives ~0.1-0.6 m/s across shear bands
+  # of ~10 d, i.e. 2-15 1/s). In the dense regime D, S scale with gamma_dot d^2, so the
+  # coefficients transfer to the scene's local shear rate by that scaling.
+  wall_speed_m_s: 0.225
+  gap_m: 0.045            # ~9 coarse diameters; core after excluding wall layers ~ 5 coarse d
+  particle_count: 2500
+  quick_gap_m: 0.04       # quick size: wall speed scaled to keep 2U/gap
+  quick_particle_count: 600
+  gravity_m_s2: 9.81
+  # 'shear_gradient' cell: uniform acceleration along +x; the shear-stress/pressure ratio then
+  # varies by rho_b a gap / p ~ 0.1 across the gap, so the shear rate varies across it.
+  gradient_accel_m_s2: 4.4
+  seed: 10007

@@ -1,0 +1,31 @@
+# Lytag ternary mixture of the paper's section 6.3 (hopper with conical section).
+# Units: SI (kg, m, s, Pa). Schema and allowed ranges: dem/material_file.py.
+name: lytag_ternary
+description: >
+  Lytag 7.8/5.5/2.6 mm, equal weight fractions, as in Table 1 of the paper. Contact parameters as
+  lytag_binary (same material).
+# 825 kg/m3 is the paper's value as used in its continuum model (Table 1, "solids density");
+# real lytag particle density is higher (~1300-1500 kg/m3).
+solid_density_kg_m3: 825.0
+# Softened Young's modulus: see lytag_binary.yaml (overlap < 0.5 % d at 1 kPa).
+youngs_modulus_Pa: 5.0e6
+poisson_ratio: 0.25
+restitution: 0.5
+friction: 0.6
+rolling_friction: 0.1
+species:
+  - {name: coarse, diameter_m: 7.8e-3, weight_fraction: 0.33333333}
+  - {name: intermediate, diameter_m: 5.5e-3, weight_fraction: 0.33333333}
+  - {name: fine, diameter_m: 2.6e-3, weight_fraction: 0.33333334}
+conditions:
+  # 0.80 m hopper with a conical section: Janssen stress at mid-height ~ 2 kPa, arching in the
+  # flowing core lowers it; 1 kPa as for the binary, so the two lytag cells are comparable.
+  pressure_Pa: 1000.0
+  wall_speed_m_s: 0.4     # nominal 2U/gap = 10 1/s (I ~ 0.03), see lytag_binary.yaml
+  gap_m: 0.08             # ~10 coarse diameters: the 7.8 mm class needs room beside the walls
+  particle_count: 3500
+  quick_gap_m: 0.05
+  quick_particle_count: 700
+  gravity_m_s2: 9.81
+  gradient_accel_m_s2: 2.5  # rho_b a gap / p ~ 0.1
+  seed: 10009

@@ -1,0 +1,27 @@
+# Mono-sized polypropylene pellets of the paper's consistency test (section 6.1).
+# Units: SI (kg, m, s, Pa). Schema and allowed ranges: dem/material_file.py.
+name: polypropylene
+description: >
+  Polypropylene pellets, 5 mm, solid density 900 kg/m3 (Table 1 of the paper). Smooth polymer
+  surface: moderate friction; lenticular pellet shape represented by mild rolling resistance.
+solid_density_kg_m3: 900.0
+# Softened Young's modulus (real PP ~1.5 GPa): overlap < 0.5 % d at 1 kPa, see lytag_binary.yaml.
+youngs_modulus_Pa: 5.0e6
+poisson_ratio: 0.4
+restitution: 0.6
+friction: 0.35
+rolling_friction: 0.05
+species:
+  - {name: mono, diameter_m: 5.0e-3, weight_fraction: 1.0}
+conditions:
+  # 0.65 m flat-bottomed hopper, 0.94 m fill: Janssen stress at mid-height ~ 1.7 kPa; flowing
+  # core partly unloaded, so 1 kPa.
+  pressure_Pa: 1000.0
+  wall_speed_m_s: 0.3     # nominal 2U/gap = 10 1/s, I ~ 0.05 (dense regime)
+  gap_m: 0.06             # 12 diameters
+  particle_count: 1500
+  quick_gap_m: 0.04
+  quick_particle_count: 400
+  gravity_m_s2: 9.81
+  gradient_accel_m_s2: 3.1  # rho_b a gap / p ~ 0.1
+  seed: 10037
