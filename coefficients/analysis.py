@@ -3,8 +3,8 @@
 `analyse_shear_cell` runs the Green-Kubo estimators (coefficients/estimators.py) on the plain
 shear cell; `direct_shear_segregation` and `direct_percolation` measure the drift in the
 shear-gradient and gravity cells (coefficients/drift.py); `cost_curve` repeats the diffusion
-estimate on shorter prefixes of the trajectory to show the error against the DEM cost,
-counted in particle-steps = n_particles * (DEM steps spanned by the prefix).
+estimate on prefixes of the trajectory made of whole blocks, to show the error against the DEM
+cost, counted in particle-steps = n_particles * (DEM steps spanned by the prefix).
 
 Defaults: N_BLOCKS = 8 independent blocks (lags to half a block); the profile is binned one mean
 diameter wide; a linear profile for the shear cell, a cubic one for the gradient and gravity
@@ -17,6 +17,7 @@ import numpy as np
 
 from coefficients import profile
 from coefficients.block_statistics import species_blocks
+from coefficients.greenkubo import MIN_BLOCKS, green_kubo
 from coefficients.drift import core_composition, difference_from_mixture, relative_drift
 from coefficients.estimators import (STANDARD_GRAVITY_M_S2, Estimate, SpeciesCoefficients,
                                      estimate_from_blocks, segregation_and_percolation)
@@ -147,24 +148,37 @@ def gk_differences(result, attribute):
     return {n: (float(v), float(e)) for n, v, e in zip(names, values, errors)}
 
 
-def cost_curve(traj, fractions=(0.125, 0.25, 0.5, 1.0), n_blocks=N_BLOCKS):
-    """Diffusion estimate on trajectory prefixes: [{fraction, particle_steps, species: {D, err}}]."""
+def cost_curve(traj, n_blocks=N_BLOCKS, block_counts=(2, 3, 4, 6, 8)):
+    """Diffusion estimate against DEM cost, from prefixes of whole blocks.
+
+    The block length (hence the lag window) is the full analysis' one; a prefix of b blocks
+    costs b / n_blocks of the DEM run. Each row records the estimate with its own cutoff and
+    block error (2-3 blocks give a rough error, flagged by enough_blocks), and its deviation
+    from the full-run value: [{n_blocks, n_frames, particle_steps, species: {...}}].
+    """
+    names = list(traj.parameters["species_names"])
+    prof = cell_profile(traj, degree=1)
+    vprime = profile.fluctuating_velocity(traj.position, traj.velocity, prof.z_centres, prof.u)
+    dt = frame_spacing(traj)
+    length = traj.n_frames // n_blocks
+    full = {}
     rows = []
-    for fraction in fractions:
-        n = max(int(round(fraction * traj.n_frames)), 4 * n_blocks)
-        sub = _prefix(traj, n)
-        res = analyse_shear_cell(sub, n_blocks)
-        steps = int(sub.step[-1] - sub.step[0])
-        rows.append({"fraction": fraction, "n_frames": n,
-                     "particle_steps": int(sub.n_particles * steps),
-                     "species": {name: {"value": sc.diffusion.as_dict()["value"],
-                                        "stderr": sc.diffusion.as_dict()["stderr"],
-                                        "plateau_reached": sc.diffusion.plateau_reached}
-                                 for name, sc in res["species"].items()}})
-    return rows
-
-
-def _prefix(traj, n):
-    from dem.trajectory import Trajectory
-    return Trajectory(traj.time[:n], traj.step[:n], traj.position[:n], traj.velocity[:n],
-                      traj.species, traj.diameter, traj.box_edges, traj.parameters)
+    for b in sorted({c for c in block_counts if c <= n_blocks} | {n_blocks}, reverse=True):
+        n = b * length
+        steps = int(traj.step[n - 1] - traj.step[0])
+        row = {"n_blocks": b, "n_frames": n, "particle_steps": int(traj.n_particles * steps),
+               "species": {}}
+        for index, name in enumerate(names):
+            blocks = species_blocks(traj.position[:n], vprime[:n], traj.species, index,
+                                    prof.z_min, prof.z_max, dt, b)
+            gk = green_kubo(blocks.vacf[:, 2, 2], dt)
+            found = gk.cutoff_index is not None
+            if b == n_blocks:
+                full[name] = gk.value if found else None
+            row["species"][name] = {
+                "value": gk.value if found else None, "stderr": gk.stderr if found else None,
+                "plateau_found": found, "enough_blocks": b >= MIN_BLOCKS,
+                "deviation_from_full_m2_s": (gk.value - full[name])
+                if found and full[name] is not None else None}
+        rows.append(row)
+    return rows[::-1]

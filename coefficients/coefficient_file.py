@@ -100,7 +100,7 @@ def einstein_check(result):
         gk_v = gk.value if gk.plateau_reached else None
         out["species"][name] = {
             "green_kubo_m2_s": {"value": gk_v, "stderr": gk.stderr if gk_v is not None else None},
-            "einstein_m2_s": ein.as_dict(), "fit_window_s": sc.einstein_fit_window_s,
+            "einstein_m2_s": ein.as_dict(), "fit_window_s": None if sc.einstein_fit_window_s is None else list(sc.einstein_fit_window_s),
             "agree": agreement(gk_v, gk.stderr, ein.value, ein.stderr)}
     return out
 

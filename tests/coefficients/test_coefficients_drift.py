@@ -1,0 +1,59 @@
+"""Direct drift measurements on synthetic cells with a known drift added to one species."""
+
+import numpy as np
+import pytest
+
+from coefficients.analysis import direct_percolation, direct_shear_segregation
+from coefficients.drift import difference_from_mixture
+from coefficients.synthetic import ornstein_uhlenbeck_cell
+
+from .conftest import BINARY
+
+
+def volume_composition(traj):
+    d = np.asarray(traj.parameters["species_diameters_m"])
+    counts = np.bincount(traj.species)
+    v = counts * d**3
+    return v / v.sum()
+
+
+def test_shear_gradient_cell_recovers_known_drift_and_log_gradient():
+    k = 10.0                         # d ln(gamma_dot)/dz, 1/m
+    w = np.array([[0, 0, 4e-3], [0, 0, 0]])
+    traj = ornstein_uhlenbeck_cell(**BINARY, drift=w, log_shear_gradient=k,
+                                   cell_kind="shear_gradient", seed=21)
+    out = direct_shear_segregation(traj)
+    assert out["log_shear_gradient_1_m"] == pytest.approx(k, rel=0.03)
+    c = volume_composition(traj)
+    relative, _ = difference_from_mixture(w[:, 2], np.zeros(2), c)
+    for i, name in enumerate(traj.parameters["species_names"]):
+        m = out["species"][name]
+        assert abs(m["drift_m_s"]["value"] - relative[i]) <= 3 * m["drift_m_s"]["stderr"]
+        s = m["difference_m2_s"]
+        assert abs(s["value"] - relative[i] / out["log_shear_gradient_1_m"]) <= 3 * s["stderr"]
+    # the drifting (coarse) species moves up the gradient: S_coarse - S_bar > 0
+    assert out["species"]["s0"]["difference_m2_s"]["value"] > 0
+
+
+def test_gravity_cell_recovers_known_percolation_difference():
+    g = np.array([0.0, 0.0, -4.9])          # half gravity, downward (-z)
+    w = np.array([[0, 0, 0], [0, 0, -3e-3]])  # fines sink
+    traj = ornstein_uhlenbeck_cell(**BINARY, drift=w, gravity=g, cell_kind="gravity", seed=22)
+    out = direct_percolation(traj)
+    c = volume_composition(traj)
+    d = np.asarray(traj.parameters["species_diameters_m"])
+    relative, _ = difference_from_mixture(w[:, 2] * -1.0, np.zeros(2), c)   # along g_hat = -z
+    scale = 9.80665 / 4.9
+    assert out["d_bar_m"] == pytest.approx(c @ d, rel=1e-3)
+    for i, name in enumerate(traj.parameters["species_names"]):
+        p = out["species"][name]["difference_m2_s"]
+        truth = out["d_bar_m"] * relative[i] * scale
+        assert abs(p["value"] - truth) <= 3 * p["stderr"], (name, p, truth)
+    assert out["species"]["s1"]["difference_m2_s"]["value"] > 0   # fines: larger P
+
+
+def test_difference_from_mixture_sums_to_zero():
+    c = np.array([0.2, 0.3, 0.5])
+    diff, err = difference_from_mixture([1.0, 2.0, 5.0], [0.1, 0.1, 0.1], c)
+    assert c @ diff == pytest.approx(0.0, abs=1e-14)
+    assert np.all(err > 0)

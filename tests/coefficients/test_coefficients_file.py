@@ -1,0 +1,86 @@
+"""End to end: trajectory files -> coefficient JSON and figures, layout and flags."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from coefficients.run import compute_coefficients
+from coefficients.synthetic import ornstein_uhlenbeck_cell
+from dem.trajectory import write_trajectory
+
+from .conftest import BINARY, true_diffusion
+
+SPECIES_KEYS = {"diameter_m", "diffusion_m2_s", "diffusion_scaled", "diffusion_tensor_m2_s",
+                "shear_segregation_m2_s", "shear_segregation_scaled", "percolation_m2_s",
+                "percolation_scaled", "einstein_diffusion_m2_s", "plateau_reached"}
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, binary_shear_cell):
+    d = tmp_path_factory.mktemp("coef")
+    write_trajectory(d / "shear.h5", binary_shear_cell)
+    write_trajectory(d / "grad.h5", ornstein_uhlenbeck_cell(
+        **BINARY, log_shear_gradient=10.0, drift=[[0, 0, 4e-3], [0, 0, 0]],
+        cell_kind="shear_gradient", seed=31))
+    write_trajectory(d / "grav.h5", ornstein_uhlenbeck_cell(
+        **BINARY, gravity=(0, 0, -9.80665), drift=[[0, 0, 0], [0, 0, -3e-3]],
+        cell_kind="gravity", seed=32))
+    return d
+
+
+def test_document_layout_values_and_figures(files):
+    out = files / "out.json"
+    doc = compute_coefficients("synthetic_binary", files / "shear.h5", out, files / "fig",
+                               files / "grad.h5", files / "grav.h5", with_cost=True)
+    assert json.loads(out.read_text()) == doc
+    assert not [p for p in os.listdir(files) if p.endswith(".partial")]
+    assert doc["method"] == "green-kubo" and doc["usable"] is True
+    assert len(doc["trajectory_sha256"]) == 64
+    assert set(doc["dem_conditions"]) >= {"shear_rate_s", "pressure_Pa", "solid_fraction"}
+    rate = doc["dem_conditions"]["shear_rate_s"]
+    for name, truth in zip(["s0", "s1"], true_diffusion(BINARY)):
+        sp = doc["species"][name]
+        assert SPECIES_KEYS <= set(sp)
+        d = sp["diffusion_m2_s"]
+        assert abs(d["value"] - truth) <= 3 * d["stderr"]
+        assert sp["diffusion_scaled"]["value"] == pytest.approx(
+            d["value"] / (rate * sp["diameter_m"] ** 2))
+        assert np.shape(sp["diffusion_tensor_m2_s"]) == (3, 3)
+        assert doc["cutoff"]["values_s"][name] == sp["cutoff_time_s"] > 0
+        assert doc["cross_checks"]["green_kubo_vs_einstein"]["species"][name]["agree"] is True
+    for label in ("shear_segregation", "percolation"):
+        check = doc["cross_checks"][label]
+        assert check["available"] is True
+        # a synthetic cell has no segregation physics: the direct drift is whatever we imposed,
+        # and a disagreement must be named in the file
+        for name in check["disagree"]:
+            assert any(name in w and label in w for w in doc["warnings"])
+    cost = doc["cross_checks"]["cost"]
+    assert [r["n_blocks"] for r in cost] == [2, 3, 4, 6, 8]
+    assert cost[-1]["particle_steps"] > cost[0]["particle_steps"]
+    for name in ("s0", "s1"):   # the full run is the last row
+        assert cost[-1]["species"][name]["value"] == doc["species"][name]["diffusion_m2_s"]["value"]
+        assert cost[-1]["species"][name]["deviation_from_full_m2_s"] == 0.0
+        assert [r["species"][name]["enough_blocks"] for r in cost] == [False, False, True, True, True]
+    for fig in ("vacf", "msd", "cost", "cross_checks"):
+        assert (files / "fig" / f"{fig}.png").stat().st_size > 1000
+
+
+def test_same_input_same_output(files):
+    a = compute_coefficients("x", files / "shear.h5", files / "a.json", with_cost=False)
+    b = compute_coefficients("x", files / "shear.h5", files / "b.json", with_cost=False)
+    assert (files / "a.json").read_text() == (files / "b.json").read_text()
+    assert a["cross_checks"]["shear_segregation"]["available"] is False
+
+
+def test_short_trajectory_file_is_not_usable(tmp_path):
+    traj = ornstein_uhlenbeck_cell(n_particles=100, n_frames=200, tau=(0.05,), sigma=(0.02,))
+    write_trajectory(tmp_path / "short.h5", traj)
+    doc = compute_coefficients("short", tmp_path / "short.h5", tmp_path / "s.json", with_cost=False)
+    sp = doc["species"]["mono"]
+    assert doc["usable"] is False and sp["plateau_reached"] is False
+    assert sp["diffusion_m2_s"]["value"] is None and sp["diffusion_scaled"]["value"] is None
+    assert sp["diffusion_m2_s"]["value_at_max_lag"] > 0
+    assert any("did not plateau" in w for w in doc["warnings"])
