@@ -1,0 +1,52 @@
+# Coefficients stage: DEM trajectories -> results/coefficients/{material}.json + figures.
+#
+# Inputs (written by dem/rules.smk):
+#   results/dem/{material}/trajectory.h5                  plain shear cell (Green-Kubo)
+#   results/dem/{material}/trajectory_shear_gradient.h5   direct check of S (optional)
+#   results/dem/{material}/trajectory_gravity.h5          direct check of P (optional)
+# The variant cells are inputs only when the DEM rules declare them in DEM_CELL_KINDS
+# (and `--config coefficients_cross_checks=false` does not switch them off); without them
+# the coefficient file records the cross-checks as "available": false.
+
+COEFFICIENT_CHECK_CELLS = [
+    kind for kind in ("shear_gradient", "gravity")
+    if kind in globals().get("DEM_CELL_KINDS", ())
+    and str(config.get("coefficients_cross_checks", True)).lower() not in ("false", "0", "no")
+]
+
+COEFFICIENT_FIGURES = ["vacf.png", "msd.png", "cost.png", "cross_checks.png"]
+
+COEFFICIENT_TARGETS = expand("results/coefficients/{material}.json",
+                             material=config["materials"])
+
+
+def coefficient_inputs(wildcards):
+    inputs = {"shear": f"results/dem/{wildcards.material}/trajectory.h5"}
+    for kind in COEFFICIENT_CHECK_CELLS:
+        inputs[kind] = f"results/dem/{wildcards.material}/trajectory_{kind}.h5"
+    return inputs
+
+
+rule coefficients:
+    """Green-Kubo D, S, P per species with block errors, cutoffs and cross-checks."""
+    input:
+        unpack(coefficient_inputs),
+    output:
+        json="results/coefficients/{material}.json",
+        figures=expand("results/figures/coefficients/{{material}}/{name}",
+                       name=COEFFICIENT_FIGURES),
+    log:
+        "results/logs/coefficients/{material}.log",
+    benchmark:
+        "results/benchmarks/raw/coefficients_{material}.tsv"
+    wildcard_constraints:
+        material=r"[A-Za-z0-9_\-]+",
+    threads: 1
+    script:
+        "scripts/coefficients_rule.py"
+
+
+rule coefficients_all:
+    """All materials' coefficient files."""
+    input:
+        COEFFICIENT_TARGETS,
