@@ -26,9 +26,11 @@ flux to the fluctuation-energy flux; we keep the self (single-particle) part,
 
     D_T,i = (1 / theta_zz,i) int_0^inf < u_z(0) [e(t) - <e>] u_z(t) >_i dt,   e = |u|^2 / 2,
 
-normalised by the species' temperature theta_zz,i = <u_z^2>_i so that it is in m2/s. Sign: S_i > 0
-means the species' fast, energetic excursions are correlated with its own earlier direction of
-motion; with the flux above, larger S moves up the shear-rate gradient. For a Gaussian velocity
+normalised by the species' temperature theta_zz,i = <u_z^2>_i so that it is in m2/s. Sign: as
+in the flux form, w_i - w_bar = (S_i - S_bar) d ln(gamma_dot)/dz, so the species with the larger
+S moves up the shear-rate gradient; the direct check compares exactly this difference. The
+correlation measures whether a particle's velocity is followed by energetic motion in the same
+direction (energy carried along its path). For a Gaussian velocity
 process (no collisions, "ideal gas") Isserlis' theorem gives D_T,i = D_i exactly, so
 S_i - 2 D_i measures the non-Gaussian, collisional part. Only S_i - S_bar enters the flux.
 Limits: the distinct (pair) part and the contact part of the energy flux are left out (the
