@@ -6,6 +6,8 @@
 
 VENV   := .venv
 BIN    := $(VENV)/bin
+# stage commands find the venv's python first
+export PATH := $(CURDIR)/$(BIN):$(PATH)
 STAMP  := $(VENV)/.installed
 CORES  ?= $(shell nproc)
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)

@@ -5,7 +5,12 @@
 #   snakemake --cores 2 continuum    continuum stage and its figures only
 #   snakemake --config dem_size=quick ...   the quick DEM cells used by the tests
 
+import sys
+
 configfile: "config/config.yaml"
+
+# the interpreter running this workflow (the project venv) runs every stage
+PYTHON = sys.executable
 
 include: "dem/rules.smk"
 include: "coefficients/rules.smk"

@@ -45,7 +45,7 @@ def plot_boundaries(h5_path, png_path):
         colour = cmap(k / max(len(times) - 1, 1))
         r_b = st["boundary_radius"][k]
         surf = st["surface_height"][k]
-        below = st["boundary_z"] <= np.interp(r_b, st["surface_r"], surf) + 1e-9
+        below = (st["boundary_z"] <= np.interp(r_b, st["surface_r"], surf) + 1e-9) & (r_b > 0.0)
         ax.plot(r_b[below], st["boundary_z"][below], color=colour, lw=1.2, label=f"{t:g} s")
         ax.plot(st["surface_r"], surf, color=colour, lw=0.8, ls="--")
     phi = np.radians(params["mixture"]["angle_of_repose_deg"])

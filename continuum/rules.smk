@@ -1,0 +1,67 @@
+# Continuum stage: scene file (+ the material's coefficient file when the scene asks for it)
+# -> results/continuum/{scene}/{scene}.h5 + summary.json -> figures.
+#
+# Every scene is validated when the workflow is parsed, so a bad scene stops the run before any
+# job starts and nothing is written under results/.
+
+import yaml as _yaml
+from continuum.case import CaseError as _CaseError, load_case as _load_case
+
+SCENES = list(config["scenes"])
+
+for _scene in SCENES:
+    try:
+        _load_case(f"cases/{_scene}.yaml")
+    except _CaseError as _err:
+        raise WorkflowError(str(_err))
+
+
+def scene_coefficient_input(wildcards):
+    """A scene depends on its material's coefficient file only in 'file' coefficient mode."""
+    raw = _yaml.safe_load(open(f"cases/{wildcards.scene}.yaml"))
+    mode = raw.get("physics", {}).get("coefficients", "paper")
+    if mode == "file":
+        return [f"results/coefficients/{raw['material']}.json"]
+    return []
+
+
+rule continuum_scene:
+    input:
+        case="cases/{scene}.yaml",
+        coefficients=scene_coefficient_input,
+    output:
+        h5="results/continuum/{scene}/{scene}.h5",
+        summary="results/continuum/{scene}/summary.json",
+    log:
+        "results/logs/continuum/{scene}.log",
+    benchmark:
+        "results/benchmarks/raw/continuum_{scene}.tsv"
+    shell:
+        "{PYTHON} -m continuum run {input.case} --out {output.h5} --summary {output.summary} > {log} 2>&1"
+
+
+rule continuum_figures:
+    input:
+        "results/continuum/{scene}/{scene}.h5",
+    output:
+        boundaries=report("results/figures/{scene}/boundaries.png",
+                          caption="../report/boundaries.rst", category="{scene}", subcategory="continuum"),
+        width=report("results/figures/{scene}/width.png",
+                     caption="../report/width.rst", category="{scene}", subcategory="continuum"),
+    log:
+        "results/logs/continuum/{scene}_figures.log",
+    benchmark:
+        "results/benchmarks/raw/continuum_{scene}_figures.tsv"
+    shell:
+        "{PYTHON} -m continuum figures {input} results/figures/{wildcards.scene} > {log} 2>&1"
+
+
+CONTINUUM_TARGETS = (
+    expand("results/continuum/{scene}/summary.json", scene=SCENES)
+    + expand("results/figures/{scene}/{fig}.png", scene=SCENES, fig=["boundaries", "width"])
+)
+
+
+rule continuum:
+    input:
+        CONTINUUM_TARGETS,
