@@ -1,0 +1,38 @@
+"""The quick LIGGGHTS shear cell: Green-Kubo D/(gamma_dot d^2) in the literature's range.
+
+Literature (../design/PHYSICS.md): D/(gamma_dot d^2) ~ 0.02-0.05 in dense sheared flows (Utter and
+Behringer 2004; Fan et al. 2014 use 0.042); the issue asks for 0.01-0.1 on the quick cell. The
+quick cells take seconds to a minute each on one core; the binary and ternary lytag cells run in
+the default test group, the single-species ones under `-m slow`.
+"""
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from coefficients.run import compute_coefficients
+
+MATERIALS = Path(__file__).resolve().parents[2] / "dem" / "materials"
+
+pytestmark = [pytest.mark.liggghts,
+              pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs liggghts")]
+
+
+@pytest.mark.parametrize("material", [
+    "lytag_binary", "lytag_ternary",
+    pytest.param("polypropylene", marks=pytest.mark.slow),
+    pytest.param("glass_beads", marks=pytest.mark.slow),
+])
+def test_quick_dem_diffusion_in_literature_range(material, tmp_path):
+    from dem import run_cell
+    traj = tmp_path / "trajectory.h5"
+    run_cell(MATERIALS / f"{material}.yaml", traj, size="quick", cell_kind="shear", n_procs=1)
+    doc = compute_coefficients(material, traj, tmp_path / "c.json", with_cost=False)
+    assert doc["dem_conditions"]["shear_rate_s"] > 0
+    for name, sp in doc["species"].items():
+        assert sp["plateau_reached"], (name, doc["warnings"])
+        scaled = sp["diffusion_scaled"]["value"]
+        assert 0.01 <= scaled <= 0.1, (material, name, scaled)
+        check = doc["cross_checks"]["green_kubo_vs_einstein"]["species"][name]
+        assert check["agree"] is True, (material, name, check)
