@@ -4,14 +4,22 @@
 #   results/dem/{material}/trajectory.h5                  plain shear cell (Green-Kubo)
 #   results/dem/{material}/trajectory_shear_gradient.h5   direct check of S (optional)
 #   results/dem/{material}/trajectory_gravity.h5          direct check of P (optional)
-# The variant cells are inputs only when the DEM rules declare them in DEM_CELL_KINDS
-# (and `--config coefficients_cross_checks=false` does not switch them off); without them
-# the coefficient file records the cross-checks as "available": false.
+# The variant cells are inputs only when the DEM rules (included before this file) have a rule
+# whose output matches them, or list them in DEM_CELL_KINDS; `--config coefficients_cross_checks=false`
+# switches them off. Without them the coefficient file records the cross-checks as
+# "available": false.
+
+
+def _dem_rules_make(kind):
+    probe = f"results/dem/{config['materials'][0]}/trajectory_{kind}.h5"
+    return kind in globals().get("DEM_CELL_KINDS", ()) or any(
+        out.match(probe) is not None for r in workflow.rules for out in r.output)
+
 
 COEFFICIENT_CHECK_CELLS = [
     kind for kind in ("shear_gradient", "gravity")
-    if kind in globals().get("DEM_CELL_KINDS", ())
-    and str(config.get("coefficients_cross_checks", True)).lower() not in ("false", "0", "no")
+    if str(config.get("coefficients_cross_checks", True)).lower() not in ("false", "0", "no")
+    and _dem_rules_make(kind)
 ]
 
 COEFFICIENT_FIGURES = ["vacf.png", "msd.png", "cost.png", "cross_checks.png"]
