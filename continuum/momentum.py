@@ -1,0 +1,296 @@
+"""Bulk momentum solver with pseudo-viscosity (paper eqs 2, 2a, 2b; sections 2.2, 2.3, 4).
+
+Equations (SI units; z up, gravity -g e_z; axisymmetric, no swirl):
+    rho_b (du/dt + u.grad u) = -grad p + div(mu_b grad u) - rho_b g e_z,     div u = 0,
+    rho_b = phi rho_s + (1 - phi) rho_air,   mu_b = phi mu_gran + (1 - phi) mu_air   (eqs 2a, 2b)
+with phi the solids volume fraction (advected by `continuum.advection`, not here) and mu_gran the
+pseudo-viscosity of `continuum.viscosity`. div(mu grad u) is the paper's form (not 2 mu D); in
+cylindrical coordinates its radial component carries the hoop term -mu u_r / r^2.
+
+One fluid, air included. The paper solves the bulk (solids plus air) as one incompressible
+fluid, and so do we: air is a light (1.2 kg/m^3), low-viscosity (1.8e-5 Pa s) part of the same
+fluid, and the material-air interface is wherever phi drops, moving with u. The top of the domain
+is open to the atmosphere (p = 0 on the top faces, zero normal gradient of u_z, free slip for
+u_r): air enters there as material leaves through the outlet, so the face fluxes are
+divergence-free in every cell, full, partly filled or empty.
+
+Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kernels`):
+* Face control volumes are open face area times spacing; viscous fluxes cross cell-centre
+  surfaces (area = cell open volume / spacing, viscosity of the cell) and corner surfaces
+  (half of the adjacent face areas, mean viscosity of the open cells at the corner). The hoop
+  term is mu u_r V / r_i^2 with r_i the radius of the face, the one place r enters the stencil.
+  Second order in the interior on a uniform grid (tests/continuum/test_momentum_viscous.py).
+* Time: backward Euler for the viscous and pressure terms (mu_max = 1e6 Pa s does not limit dt),
+  explicit first-order upwind for inertia u.grad u (Reynolds numbers are small and the Courant
+  number of the transport step is < 1).
+* Velocity and pressure are solved together, one coupled sparse saddle-point system per step,
+  by direct LU (scipy.sparse.linalg.splu). This is the converged limit of the paper's SIMPLE
+  iterations; a fractional-step projection would add a splitting velocity dt grad(p')/rho that
+  no viscosity damps, enough to move stagnant material at mu_max. The fluxes it returns are
+  discretely divergence-free to round-off.
+* Lagged coefficients: the viscosity (from the previous step's p and strain rate, relaxed
+  geometrically, mu <- mu_old^(1-w) mu_DP^w) and the density of the inertia term are frozen in
+  the factorised matrix for `viscosity_interval` steps (default 20, 0.02 s at dt = 1e-3 s), and
+  renewed at once when a cell crosses its critical time or dt changes. Gravity and inertia on
+  the right-hand side always use the current density, so hydrostatics is exact at every step.
+  This is a Picard iteration in time for the viscoplastic law; the relaxation damps the
+  update-to-update oscillation of a lagged plastic law (stress independent of the rate).
+
+Boundary conditions:
+* walls (outer cylinder, cut cone faces of zero open area, bottom outside the outlet): no slip,
+  u = 0 at the wall (ghost at half a cell on grid-aligned walls; stair-stepped at cut-cone faces,
+  where only the fluxes see the exact open areas);
+* symmetry axis: u_r = 0, zero radial flux (the face area is zero);
+* outlet (bottom faces over r < r_out): material pulled out at a fixed velocity
+  u_z = -Q / A_out over the outlet's open area, so the outflow is exactly Q. Q is the controlled
+  rate, or the free-fall correlation 0.58 g^0.5 d_out^2.5 (tan a)^-0.35 (`outlet_flow_rate`);
+  Q = 0 closes the outlet. The outlet keeps pulling Q once the material above it is gone (then
+  air leaves): the solids outflow is phi Q at the outlet faces, computed by the transport.
+* top: open to air as above.
+
+API:
+    solver = MomentumSolver(grid, solid_density, ViscosityParams(...), critical_time, flow_rate)
+    F_r, F_z, u_r, u_z, p, mu_b, stats = solver.step(phi, t, dt)
+    dt_next = solver.max_time_step()   # transport CFL, capped at max_step (1e-3 s default)
+F_r (n_z, n_r+1) and F_z (n_z+1, n_r) are face volume fluxes in m^3/s, positive along +r / +z,
+F_z[0] the outlet flux (negative, out), F_z[n_z] the flux through the open top (negative while
+air enters). They are what `continuum.advection` takes. `critical_time` is T_c at the cell
+centroids (s, `StagnantZoneModel.critical_time(grid.r_centroid, grid.z_centroid)`, inf for
+"never flows"). Divergence (NaN, phi out of [0, phi_max], a growing linear residual or a flux
+imbalance) raises `MomentumDivergence` naming the time, the cell and the quantity.
+"""
+
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from continuum import momentum_kernels as mk
+from continuum.stagnant import GRAVITY, free_fall_flow_rate
+from continuum.viscosity import pseudo_viscosity
+
+LINEAR_RESIDUAL_LIMIT = 1e-8     # relative residual of the coupled solve
+DIVERGENCE_LIMIT = 1e-10         # |net cell flux| dt / V: spurious fill change per step
+
+
+class MomentumDivergence(RuntimeError):
+    """The momentum solve produced an invalid state."""
+
+
+def outlet_flow_rate(mode, hopper, flow_rate=None, gravity=GRAVITY):
+    """Outlet volume rate, m^3/s: `controlled` returns `flow_rate` (warning if it exceeds the
+    free-fall rate), `free_fall` the correlation, `closed` zero."""
+    cone = None if hopper.cone_height == 0.0 else hopper.half_angle
+    q_ff = free_fall_flow_rate(2.0 * hopper.outlet_radius, cone, gravity)
+    if mode == "free_fall":
+        return q_ff
+    if mode == "closed":
+        return 0.0
+    if mode != "controlled":
+        raise ValueError(f"outlet mode {mode!r}: expected controlled, free_fall or closed")
+    if flow_rate is None or flow_rate < 0.0:
+        raise ValueError("controlled outlet needs flow_rate >= 0 (m^3/s)")
+    if flow_rate > q_ff:
+        warnings.warn(f"controlled flow rate {flow_rate:.4g} m^3/s exceeds the free-fall rate "
+                      f"{q_ff:.4g} m^3/s of this outlet", stacklevel=2)
+    return float(flow_rate)
+
+
+class MomentumSolver:
+    """Coupled implicit momentum-continuity solver on an AxiGrid (see the module docstring).
+
+    grid: AxiGrid; solid_density rho_s (kg/m^3); viscosity: ViscosityParams; critical_time:
+    (n_z, n_r) T_c at centroids (s); flow_rate: outlet Q (m^3/s, 0 closes it); air_density
+    (kg/m^3); gravity (m/s^2); max_step: largest dt (s); cfl: transport Courant number;
+    viscosity_interval: steps between viscosity updates (and LU factorisations);
+    viscosity_relaxation: weight w of the new Drucker-Prager value; initial_pressure: (n_z, n_r) Pa, the
+    stress state at rest (`stress_at_rest`), used by the flowing law before the first solve.
+    """
+
+    def __init__(self, grid, solid_density, viscosity, critical_time, flow_rate,
+                 air_density=1.2, gravity=GRAVITY, max_step=1e-3, cfl=0.5,
+                 viscosity_interval=20, viscosity_relaxation=0.3, initial_pressure=None):
+        self.grid = grid
+        self.rho_s = float(solid_density)
+        self.rho_air = float(air_density)
+        self.params = viscosity
+        self.critical_time = np.ascontiguousarray(critical_time, dtype=float)
+        self.gravity = float(gravity)
+        self.max_step = float(max_step)
+        self.cfl = float(cfl)
+        self.viscosity_interval = int(viscosity_interval)
+        self.viscosity_relaxation = float(viscosity_relaxation)
+        n_z, n_r = grid.shape
+        self.dr, self.dz = float(grid.dr), float(grid.dz)
+        self.ur_id, self.uz_id, self.p_id, self.n_unknowns = mk.number_unknowns(
+            grid.area_r, grid.area_z, grid.volume)
+        self.n_velocity = self.n_unknowns - int(np.count_nonzero(self.p_id >= 0))
+
+        self.flow_rate = float(flow_rate)
+        total_outlet = float(grid.outlet_area.sum())
+        speed = self.flow_rate / total_outlet if total_outlet > 0 else 0.0
+        self.outlet_speed = speed                       # m/s, pulled over the outlet
+        self.bottom_flux = -speed * grid.outlet_area    # m^3/s per ring, negative (out)
+        ring_area = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2)
+        self.bottom_speed = self.bottom_flux / ring_area   # ring-mean u_z at z = 0, m/s
+
+        self.u_r = np.zeros((n_z, n_r + 1))
+        self.u_z = np.zeros((n_z + 1, n_r))
+        self.u_z[0] = self.bottom_speed
+        self.p = (np.zeros((n_z, n_r)) if initial_pressure is None
+                  else np.array(initial_pressure, dtype=float))
+        self.gamma_dot = np.zeros((n_z, n_r))
+        self.F_r = np.zeros_like(self.u_r)
+        self.F_z = np.zeros_like(self.u_z)
+        self._lu = None
+        self._flowing_fact = np.zeros(grid.shape, dtype=bool)
+        self.mu_gran = None
+        self.mu_b = None
+        self.mu_mean = float(viscosity.mu_max)
+        self._matrix = None
+        self._mu_fact = None
+        self._rho_fact = None
+        self._dt_fact = None
+        self._rhs_boundary = None
+        self._steps_since_factor = 0
+        self.n_steps = 0
+        self.n_factorisations = 0
+
+    # -- pieces ---------------------------------------------------------------------------------
+    def density(self, phi):
+        """Bulk density rho_b (kg/m^3), paper eq 2a."""
+        return phi * self.rho_s + (1.0 - phi) * self.rho_air
+
+    def viscosity(self, phi, t):
+        """(mu_gran, mu_b, flowing mask, mean flowing mu) from the current p and strain rate."""
+        return pseudo_viscosity(self.params, self.critical_time, t, phi, self.grid.volume,
+                                self.p, self.gamma_dot)
+
+    def max_time_step(self):
+        """Time step for the next transport step, s: CFL-limited, at most max_step."""
+        dt = mk.cfl_time_step(self.F_r, self.F_z, self.grid.volume, self.cfl)
+        return float(min(self.max_step, dt))
+
+    def _factor(self, mu_b, rho, dt):
+        g = self.grid
+        rows, cols, vals, rhs_b = mk.assemble(
+            g.r_faces, self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id, self.uz_id,
+            self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z, self.bottom_flux,
+            self.bottom_speed)
+        n = self.n_unknowns
+        matrix = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
+        # Symmetric equilibration S A S: velocity rows by 1/sqrt(diagonal), pressure rows by
+        # 1/sqrt of the diagonal of the Schur complement D diag(A_uu)^-1 D^T. Without it the
+        # continuity rows (entries ~ face areas) drown in the momentum rows (~ mu_max A / h)
+        # and the fluxes are divergence-free only to ~1e-9 relative.
+        diag = np.abs(matrix.diagonal())
+        nv = self.n_velocity
+        scale = np.ones(n)
+        scale[:nv] = 1.0 / np.sqrt(diag[:nv])
+        coupling = matrix[nv:, :nv]
+        schur = np.asarray(coupling.multiply(coupling) @ (1.0 / diag[:nv])).ravel()
+        scale[nv:] = 1.0 / np.sqrt(np.maximum(schur, 1e-300))
+        S = sp.diags(scale)
+        self._scale = scale
+        self._matrix = (S @ matrix @ S).tocsc()
+        self._lu = splu(self._matrix)
+        self._mu_fact, self._rho_fact, self._dt_fact = mu_b.copy(), rho.copy(), dt
+        self._rhs_boundary = rhs_b
+        self._steps_since_factor = 0
+        self.n_factorisations += 1
+
+    # -- the step ---------------------------------------------------------------------------------
+    def step(self, phi, t, dt):
+        """Advance u, p from t to t + dt (s) for the solids fraction phi (n_z, n_r).
+        Returns (F_r, F_z, u_r, u_z, p, mu_b, stats)."""
+        self._check_fraction(phi, t)
+        rho = self.density(phi)
+        flowing = (self.critical_time <= t + dt) & (self.grid.volume > 0.0)
+        refactor = (self._lu is None or dt != self._dt_fact
+                    or self._steps_since_factor >= self.viscosity_interval
+                    or not np.array_equal(flowing, self._flowing_fact))
+        if refactor:
+            self._update_viscosity(phi, t + dt)
+            self._factor(self.mu_b, rho, dt)
+            self._flowing_fact = flowing
+        g = self.grid
+        rhs = mk.momentum_rhs(self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id,
+                              self.uz_id, self.n_unknowns, self._rho_fact, rho, dt,
+                              self.gravity, self.u_r, self.u_z, self.bottom_speed,
+                              self._rhs_boundary)
+        b = self._scale * rhs
+        y = self._lu.solve(b)
+        residual = np.linalg.norm(self._matrix @ y - b) / max(np.linalg.norm(b), 1e-300)
+        x = self._scale * y
+        if not np.isfinite(x).all():
+            self._raise_nonfinite(x, t + dt)
+        if residual > LINEAR_RESIDUAL_LIMIT:
+            raise MomentumDivergence(f"t = {t + dt:.6g} s: relative residual {residual:.3g} of "
+                                     "the coupled momentum solve exceeds "
+                                     f"{LINEAR_RESIDUAL_LIMIT:g}")
+        mk.scatter_solution(x, self.ur_id, self.uz_id, self.p_id, self.u_r, self.u_z, self.p)
+        self.F_r = self.u_r * g.area_r
+        self.F_z = self.u_z * g.area_z
+        self.F_z[0] = self.bottom_flux
+        imbalance = self._check_fluxes(t + dt, dt)
+        self.gamma_dot = mk.strain_rate(self.u_r, self.u_z, g.r_centroid, g.volume, self.dr,
+                                        self.dz, self.bottom_speed)
+        self._steps_since_factor += 1
+        self.n_steps += 1
+        stats = {"dt": dt, "refactored": refactor, "n_factorisations": self.n_factorisations,
+                 "linear_residual": residual, "flux_imbalance": imbalance,
+                 "mu_flowing_mean": self.mu_mean, "n_flowing": int(flowing.sum()),
+                 "flowing": flowing, "mu_gran": self.mu_gran}
+        return self.F_r, self.F_z, self.u_r, self.u_z, self.p, self.mu_b, stats
+
+    def _update_viscosity(self, phi, t):
+        """New mu_gran from the Drucker-Prager law at the current p and strain rate, relaxed
+        geometrically towards it in cells that were already flowing:
+        mu <- mu_old^(1 - w) mu_target^w (w = viscosity_relaxation). Without relaxation the
+        lagged plastic law (stress independent of rate) oscillates from one update to the next."""
+        mu_gran, _, flowing, _ = self.viscosity(phi, t)
+        if self.mu_gran is not None:
+            keep = flowing & self._flowing_fact
+            w = self.viscosity_relaxation
+            mu_gran = np.where(keep, np.exp((1.0 - w) * np.log(self.mu_gran)
+                                            + w * np.log(mu_gran)), mu_gran)
+        self.mu_gran = mu_gran
+        self.mu_b = phi * mu_gran + (1.0 - phi) * self.params.mu_air
+        weight = np.where(flowing, phi * self.grid.volume, 0.0)
+        self.mu_mean = (float((weight * mu_gran).sum() / weight.sum()) if weight.sum() > 0
+                        else self.params.mu_max)
+
+    def cell_speed(self):
+        """Speed |u| at cell centres, m/s."""
+        return mk.cell_speed(self.u_r, self.u_z, self.bottom_speed)
+
+    # -- failure ----------------------------------------------------------------------------------
+    def _check_fraction(self, phi, t):
+        bad = (phi < -1e-12) | (phi > self.params.max_packing * (1 + 1e-9)) | ~np.isfinite(phi)
+        if bad.any():
+            j, i = np.argwhere(bad)[0]
+            raise MomentumDivergence(f"t = {t:.6g} s: solids fraction phi = {phi[j, i]!r} out of "
+                                     f"[0, {self.params.max_packing}] in cell (j={j}, i={i})")
+
+    def _raise_nonfinite(self, x, t):
+        k = int(np.flatnonzero(~np.isfinite(x))[0])
+        for name, ids in (("u_r", self.ur_id), ("u_z", self.uz_id), ("p", self.p_id)):
+            hit = np.argwhere(ids == k)
+            if len(hit):
+                j, i = hit[0]
+                raise MomentumDivergence(f"t = {t:.6g} s: {name} is not finite at (j={j}, i={i})")
+        raise MomentumDivergence(f"t = {t:.6g} s: non-finite unknown {k}")
+
+    def _check_fluxes(self, t, dt):
+        """Largest |net volume flux| dt / volume over open cells: the spurious change of a cell's
+        filled fraction per step. Raises above DIVERGENCE_LIMIT."""
+        net = (self.F_r[:, 1:] - self.F_r[:, :-1] + self.F_z[1:] - self.F_z[:-1])
+        vol = self.grid.volume
+        rel = np.where(vol > 0.0, np.abs(net) * dt / np.where(vol > 0.0, vol, 1.0), 0.0)
+        worst = float(rel.max())
+        if worst > DIVERGENCE_LIMIT or not np.isfinite(worst):
+            j, i = np.unravel_index(np.argmax(rel), rel.shape)
+            raise MomentumDivergence(f"t = {t:.6g} s: net volume flux {net[j, i]:.3g} m^3/s in "
+                                     f"cell (j={j}, i={i}) (|net| dt / V = {worst:.3g})")
+        return worst
