@@ -33,7 +33,7 @@ class CellProfile:
     u: np.ndarray
     weight: np.ndarray
     shear_poly: np.polynomial.Polynomial
-    shear_rate: float               # 1/s, core average
+    shear_rate: float               # 1/s, core average of |dU_x/dz|
     log_shear_gradient: float | None  # 1/m, core average of d ln(gamma_dot)/dz
 
 
@@ -41,7 +41,8 @@ def cell_profile(traj, degree=1):
     z_min, z_max = profile.core_bounds(traj.position, traj.diameter, traj.parameters)
     zc, u, w = profile.binned_profile(traj.position, traj.velocity, traj.diameter, z_min, z_max)
     poly = profile.fit_shear_rate(zc, u[:, 0], w, degree)
-    return CellProfile(z_min, z_max, zc, u, w, poly, profile.mean_shear_rate(poly, z_min, z_max),
+    # the sign of dU_x/dz only says which wall moves which way: the coefficients use |gamma_dot|
+    return CellProfile(z_min, z_max, zc, u, w, poly, abs(profile.mean_shear_rate(poly, z_min, z_max)),
                        profile.mean_log_shear_gradient(poly, z_min, z_max) if degree > 1 else 0.0)
 
 

@@ -2,8 +2,8 @@
 
 Literature (../design/PHYSICS.md): D/(gamma_dot d^2) ~ 0.02-0.05 in dense sheared flows (Utter and
 Behringer 2004; Fan et al. 2014 use 0.042); the issue asks for 0.01-0.1 on the quick cell. The
-quick cells take seconds to a minute each on one core; the binary and ternary lytag cells run in
-the default test group, the single-species ones under `-m slow`.
+quick cells take ~10-30 s each on one core; the two binary materials run in the default test
+group, the ternary and single-species ones under `-m slow`.
 """
 
 import shutil
@@ -20,9 +20,9 @@ pytestmark = [pytest.mark.liggghts,
 
 
 @pytest.mark.parametrize("material", [
-    "lytag_binary", "lytag_ternary",
+    "glass_beads", "lytag_binary",
+    pytest.param("lytag_ternary", marks=pytest.mark.slow),
     pytest.param("polypropylene", marks=pytest.mark.slow),
-    pytest.param("glass_beads", marks=pytest.mark.slow),
 ])
 def test_quick_dem_diffusion_in_literature_range(material, tmp_path):
     from dem import run_cell
