@@ -125,7 +125,9 @@ SCHEMA = {
         "wall_friction_coefficient": F("float", "-", 0.3, "Wall friction mu_w for the stress state at rest.", 0.0, 2.0, "(]"),
     },
     "time": {
-        "max_step_s": F("float", "s", 1e-3, "Largest time step (paper: 1e-3 s).", 0.0, 10.0, "(]"),
+        "max_step_s": F("float", "s", None, "Largest time step. Default null: the paper's 1e-3 s with the "
+                        "momentum closure; with the kinematic closure only the Courant and stability "
+                        "bounds limit the step.", 0.0, 10.0, "(]", nullable=True),
         "cfl": F("float", "-", 0.5, "Transport Courant number that sets the adaptive step.", 0.0, 1.0, "(]"),
         "end_time_s": F("float", "s", None, "Simulated time. Default null: 5% past the predicted end "
                         "of discharge.", 0.0, 1e7, "(]", nullable=True),

@@ -1,0 +1,154 @@
+"""Kinematic flow closure: the material flux field of Nedderman's modified kinematic model.
+
+The fast closure of the two the continuum stage offers (the other solves the bulk momentum
+equation, `continuum/momentum.py`). It takes the stagnant-zone model as given and builds, at every
+step, a volume flux field on the grid that moves exactly the material the model says moves:
+
+1. Free surface. The material-air interface is the stagnant-zone model's surface: the initial
+   fill cut by the repose-angle crater of apex z_a(t) (paper eqs 4, 5; `stagnant.py`). The
+   material volume of each cell is a function of z_a only, M_cell(z_a); it is tabulated once per
+   cell over the apex range in which the crater line crosses that cell (`MaterialTables`), so a
+   step costs O(cells). Cells lose material only while the crater cuts them.
+
+2. Avalanche. Material uncovered by the descending crater rolls down the crater surface into the
+   channel (paper Figs 1d-f, 2). That is fast compared with discharge (a grain slides down a
+   0.3 m slope in a fraction of a second, discharge lasts minutes), so it is modelled as an
+   instantaneous transfer: each cut cell's loss, with its composition, is delivered in the same
+   step to the top of the flowing channel on the axis (the highest full flowing axis cell).
+   When no such cell is left (the crater has reached the outlet), it leaves through the outlet.
+
+3. Channel. From there to the outlet the flow is the kinematic point-sink field restricted to the
+   flowing zone (cells with t >= T_c): through each horizontal face z_j the whole flow S passes
+   downward, shared among the flowing rings (contiguous from the axis) in proportion to the
+   point-sink profile, exp(-r_i^2/4Bz) - exp(-r_{i+1}^2/4Bz), which in an unbounded bed is exactly
+   the Nedderman-Tuzun solution u_r = -B du_z/dr. Through the outlet it is uniform over the open
+   area (material pulled out at a fixed velocity). The radial fluxes follow from each cell's
+   volume balance, marching out from the axis, so the field is discretely divergence-free except
+   at the one source cell, and zero in stagnant cells and in air.
+
+Bulk density changes at the onset of flow are not modelled (phi stays at the fill value), as in the
+paper's volume balance. The result is a flux field F (m^3 of bulk material per s) on the faces,
+which the species transport carries compositions with.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from continuum.geometry import fill_outer_radius, quadrature_nodes
+
+CUT_SAMPLES = 33            # samples of M_cell(z_a) across the apex range that cuts a cell
+QUADRATURE_PER_CELL = 48    # Gauss intervals per cell height for those samples
+
+
+@dataclass
+class MaterialTables:
+    full: np.ndarray      # (n_z, n_r) material volume of each cell in the initial fill, m^3
+    apex_lo: np.ndarray   # (n_z, n_r) below this apex height the cell is empty, m
+    apex_hi: np.ndarray   # (n_z, n_r) above it the cell is as filled, m
+    table: np.ndarray     # (n_z, n_r, CUT_SAMPLES) M_cell at apex = linspace(lo, hi), m^3
+
+
+def build_material_tables(grid, hopper, surface, repose_angle):
+    """Tabulate every cell's material volume under the crater, by quadrature in z of the exact
+    ring areas between the crater surface and the fill's outer radius."""
+    tan_phi = np.tan(repose_angle)
+    outer = fill_outer_radius(hopper, surface)
+    r0, r1 = grid.r_faces[:-1], grid.r_faces[1:]
+    n_z, n_r = grid.shape
+    lo = grid.z_faces[:-1, None] - r1[None, :] * tan_phi
+    hi = grid.z_faces[1:, None] - r0[None, :] * tan_phi
+    s = np.linspace(0.0, 1.0, CUT_SAMPLES)
+    table = np.empty((n_z, n_r, CUT_SAMPLES))
+    full = np.empty((n_z, n_r))
+    for j in range(n_z):   # rows only; vectorised over rings, samples and quadrature nodes
+        z, w = quadrature_nodes(grid.z_faces[j], grid.z_faces[j + 1], QUADRATURE_PER_CELL)
+        b = np.clip(outer(z)[:, None], r0[None, :], r1[None, :])                  # (q, n_r)
+        full[j] = w @ (np.pi * (b**2 - r0[None, :] ** 2))
+        apex = lo[j][:, None] + (hi[j] - lo[j])[:, None] * s[None, :]            # (n_r, K)
+        inner = (z[:, None, None] - apex[None, :, :]) / tan_phi                  # (q, n_r, K)
+        a = np.clip(inner, r0[None, :, None], r1[None, :, None])
+        area = np.pi * np.maximum(b[:, :, None] ** 2 - a**2, 0.0)
+        table[j] = np.einsum("q,qrk->rk", w, area)
+    table[:, :, -1] = full    # exact at the ends of each range
+    table[:, :, 0] = 0.0
+    return MaterialTables(full, lo, hi, table)
+
+
+@njit(cache=True)
+def material_at(apex, full, apex_lo, apex_hi, table):
+    """Material volume of every cell (m^3) when the crater apex is at `apex` (m)."""
+    n_z, n_r = full.shape
+    K = table.shape[2]
+    M = np.empty((n_z, n_r))
+    for j in range(n_z):
+        for i in range(n_r):
+            if apex >= apex_hi[j, i]:
+                M[j, i] = full[j, i]
+            elif apex <= apex_lo[j, i]:
+                M[j, i] = 0.0
+            else:
+                x = (apex - apex_lo[j, i]) / (apex_hi[j, i] - apex_lo[j, i]) * (K - 1)
+                k = min(int(x), K - 2)
+                f = x - k
+                M[j, i] = (1.0 - f) * table[j, i, k] + f * table[j, i, k + 1]
+    return M
+
+
+@njit(cache=True)
+def channel_top(M, full, flowing):
+    """Row of the highest flowing axis cell that is full (the avalanche's destination), or -1."""
+    for j in range(M.shape[0] - 1, -1, -1):
+        if flowing[j, 0] and full[j, 0] > 0.0 and M[j, 0] >= full[j, 0] * (1.0 - 1e-9):
+            return j
+    return -1
+
+
+@njit(cache=True)
+def channel_fluxes(S, target, flowing, r_faces, z_faces, outlet_area, B):
+    """Face volume fluxes (m^3/s) carrying a source S (m^3/s) at cell (target, 0) to the outlet
+    through the flowing cells. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r); F_z < 0 is downward."""
+    n_z, n_r = flowing.shape
+    F_r = np.zeros((n_z, n_r + 1))
+    F_z = np.zeros((n_z + 1, n_r))
+    if target < 0 or S == 0.0:
+        return F_r, F_z
+    down = np.zeros((n_z + 1, n_r))
+    total_out = 0.0
+    for i in range(n_r):
+        total_out += outlet_area[i]
+    for i in range(n_r):
+        down[0, i] = S * outlet_area[i] / total_out
+    for j in range(1, target + 1):
+        z = z_faces[j]
+        n_open = 0
+        while n_open < n_r and flowing[j, n_open] and flowing[j - 1, n_open]:
+            n_open += 1
+        n_open = max(n_open, 1)     # the axis ring always carries the channel below its top
+        weight_sum = 0.0
+        for i in range(n_open):
+            w = np.exp(-r_faces[i] ** 2 / (4.0 * B * z)) - np.exp(-r_faces[i + 1] ** 2 / (4.0 * B * z))
+            down[j, i] = w
+            weight_sum += w
+        if weight_sum < 1e-300:      # far tail of the profile: share by ring area instead
+            weight_sum = 0.0
+            for i in range(n_open):
+                down[j, i] = r_faces[i + 1] ** 2 - r_faces[i] ** 2
+                weight_sum += down[j, i]
+        for i in range(n_open):
+            down[j, i] *= S / weight_sum
+    for j in range(target + 1):
+        last = 0                    # outermost ring of the row that carries any flow
+        for i in range(n_r):
+            if down[j, i] != 0.0 or down[j + 1, i] != 0.0:
+                last = i
+        acc = 0.0
+        for i in range(last):       # F_r[j, last + 1:] stay zero: the row balances exactly there
+            source = S if (j == target and i == 0) else 0.0
+            acc += down[j + 1, i] - down[j, i] + source
+            F_r[j, i + 1] = acc
+    for j in range(n_z + 1):
+        for i in range(n_r):
+            F_z[j, i] = -down[j, i]
+    return F_r, F_z

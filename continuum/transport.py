@@ -1,0 +1,55 @@
+"""Species transport step (paper eq 1) on the grid, for the kinematic closure's flux fields.
+
+State per cell: m[k] = c_k M, the bulk-material volume of species k (m^3), with M = sum_k m[k]
+the cell's material volume and c_k its composition; the solids volume of species k is
+phi_fill * m[k] and its mass rho_s phi_fill m[k]. One explicit step of length dt:
+
+    m_new[k] = m[k] - dt * div(F c_face[k] + J[k]) - dt * loss * c[k] + (avalanche arrivals)
+
+with F the bulk volume fluxes (m^3/s), c_face the bounded TVD face compositions of
+`advection.composition_faces` (sum to one on every face), J the segregation fluxes of
+`segregation.py` (sum to zero on every face), and `loss` the volume rate (m^3/s) at which the
+crater uncovers a cell; what it uncovers arrives, with the cell's composition, at the avalanche's
+destination cell `target` (or leaves through the outlet when target < 0). Every term moves
+material between cells or out of the outlet, so each species is conserved to round-off.
+"""
+
+import numpy as np
+from numba import njit
+
+from continuum.advection import composition_faces
+
+
+@njit(cache=True)
+def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, dt):
+    """One explicit step. Returns (m_new, outlet (k,) m^3 of each species leaving in the step)."""
+    n_k, n_z, n_r = m.shape
+    c = np.zeros((n_k, n_z, n_r))
+    has = np.zeros((n_z, n_r), dtype=np.bool_)
+    for j in range(n_z):
+        for i in range(n_r):
+            if M[j, i] > 0.0:
+                has[j, i] = True
+                for k in range(n_k):
+                    c[k, j, i] = m[k, j, i] / M[j, i]
+    c_r, c_z = composition_faces(c, has, F_r, F_z)
+    m_new = m.copy()
+    outlet = np.zeros(n_k)
+    arrivals = np.zeros(n_k)
+    for k in range(n_k):
+        for j in range(n_z):
+            for i in range(n_r):
+                g_out = (F_r[j, i + 1] * c_r[k, j, i + 1] + J_r[k, j, i + 1]
+                         - F_r[j, i] * c_r[k, j, i] - J_r[k, j, i]
+                         + F_z[j + 1, i] * c_z[k, j + 1, i] + J_z[k, j + 1, i]
+                         - F_z[j, i] * c_z[k, j, i] - J_z[k, j, i])
+                uncovered = loss[j, i] * c[k, j, i]
+                m_new[k, j, i] -= dt * (g_out + uncovered)
+                arrivals[k] += dt * uncovered
+        for i in range(n_r):
+            outlet[k] -= dt * (F_z[0, i] * c_z[k, 0, i] + J_z[k, 0, i])
+        if target >= 0:
+            m_new[k, target, 0] += arrivals[k]
+        else:
+            outlet[k] += arrivals[k]
+    return m_new, outlet
