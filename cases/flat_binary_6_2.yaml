@@ -22,17 +22,20 @@ fill:
   surface: flat
   composition: compartments
   # Five segregation-tester compartments, axis to wall (fractions coarse, fine). The paper's
-  # Fig 7a gives the profile only as a figure; we assume fines concentrated at the axis and coarse
-  # at the wall (paper section 5), with a ring-area-weighted mean equal to the 40/60 blend.
+  # Fig 7a gives the profile only as a figure; its text says fines concentrate around the axis and
+  # coarse particles roll to the wall (section 5). Assumed: a strongly segregated 2:1 fill, fines
+  # 90 wt% at the axis and coarse the majority (60 wt%) in the outermost compartment, with the
+  # ring-area-weighted mean equal to the 40/60 blend.
   compartment_weight_fractions:
-    - [0.24, 0.76]
-    - [0.30, 0.70]
-    - [0.37, 0.63]
-    - [0.42, 0.58]
-    - [0.45222222222222, 0.54777777777778]
+    - [0.10, 0.90]
+    - [0.18, 0.82]
+    - [0.28, 0.72]
+    - [0.36, 0.64]
+    - [0.60444444444444, 0.39555555555556]
   composition_source: >
-    Assumed (paper Fig 7a values are not in its text): fines-rich at the axis (76 wt% fines) to
-    coarse-rich at the wall (45 wt% coarse), mean over the cross-section 40/60 wt%.
+    Assumed (paper Fig 7a values are not in its text): fines-rich at the axis (90 wt% fines) to
+    coarse-rich at the wall (60 wt% coarse in the outer compartment), mean over the
+    cross-section 40/60 wt%.
 discharge:
   mode: controlled
   flow_rate_m3_s: 2.8e-3

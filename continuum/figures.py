@@ -3,6 +3,9 @@
 - boundaries.png: stagnant-zone boundary and free surface at the report times (paper Figs 6a, 7b,
   10b), with the final repose line through the outlet edge.
 - width.png: flowing-zone width at the tracked height over time (paper Fig 6b).
+- outlet.png: weight fraction of each species leaving the outlet over time (paper Figs 9, 12).
+- snapshots.png: material, flowing zone, velocity vectors and stagnant boundary at the report
+  times (paper Figs 8, 11).
 """
 
 from pathlib import Path
@@ -78,10 +81,76 @@ def plot_width(h5_path, png_path):
     plt.close(fig)
 
 
+def plot_outlet(h5_path, png_path):
+    """Outlet weight fractions over time; a single-species scene gets its mass flow instead."""
+    with h5py.File(h5_path, "r") as f:
+        name = f.attrs["scene"]
+        fig, ax = plt.subplots(figsize=(5.5, 3.6))
+        if "outlet" in f:
+            t = f["outlet/sample_centres"][()]
+            w = f["outlet/weight_fraction"][()]
+            names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["outlet"].attrs["species"]]
+            for k, n in enumerate(names):
+                ax.plot(t, 100 * w[:, k], label=n)
+            ax.set_ylabel("weight fraction at outlet (%)")
+            ax.legend(fontsize=8)
+        else:
+            t_end = f["stagnant"].attrs["discharge_end_s"]
+            q = f["stagnant"].attrs["flow_rate_m3_s"]
+            ax.plot([0, t_end, t_end], [q, q, 0.0])
+            ax.set_ylabel("outlet volume flow (m$^3$/s)")
+        ax.set_xlabel("t (s)")
+        ax.set_title(f"{name}: outlet")
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        Path(png_path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(png_path, dpi=120)
+        plt.close(fig)
+
+
+def plot_snapshots(h5_path, png_path, max_panels=4):
+    """Material (grey: flowing light, stagnant dark), velocity vectors and the model's stagnant
+    boundary at up to `max_panels` report times."""
+    st, params, grid = _read(h5_path)
+    with h5py.File(h5_path, "r") as f:
+        keys = sorted(f["snapshots"]) if "snapshots" in f else []
+        pick = [keys[int(round(x))] for x in np.linspace(0, len(keys) - 1, min(max_panels, len(keys)))] if keys else []
+        snaps = [{k: f["snapshots"][key][k][()] for k in f["snapshots"][key]} | dict(f["snapshots"][key].attrs)
+                 for key in pick]
+    fig, axes = plt.subplots(1, max(len(snaps), 1), figsize=(2.6 * max(len(snaps), 1), 4.6), squeeze=False)
+    rf, zf = grid["r_faces"], grid["z_faces"]
+    rc, zc = 0.5 * (rf[1:] + rf[:-1]), 0.5 * (zf[1:] + zf[:-1])
+    wr, wz = _hopper_outline(params)
+    for ax, snap in zip(axes[0], snaps):
+        shade = np.where(snap["material_fraction"] > 0.5, np.where(snap["flowing"] > 0, 0.75, 0.35), 1.0)
+        ax.pcolormesh(rf, zf, shade, cmap="gray", vmin=0, vmax=1, shading="flat")
+        speed = np.hypot(snap["u_r"], snap["u_z"])
+        vmax = speed.max() if speed.max() > 0 else 1.0
+        ax.quiver(rc, zc, snap["u_r"] / vmax, snap["u_z"] / vmax, scale=8, width=0.01, color="tab:blue")
+        k = int(np.argmin(np.abs(st["boundary_times"] - snap["time_s"])))
+        r_b = st["boundary_radius"][k]
+        ax.plot(r_b[r_b > 0], st["boundary_z"][r_b > 0], "k-", lw=1.2)
+        ax.plot(wr, wz, "k-", lw=2)
+        ax.set_title(f"t = {snap['time_s']:.3g} s\nmax |u| = {vmax:.2g} m/s", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("r (m)")
+    axes[0][0].set_ylabel("z (m)")
+    fig.suptitle(f"{params['name']}: material (light: flowing, dark: stagnant), velocity, boundary", fontsize=9)
+    fig.tight_layout()
+    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+
+
 def plot_scene(h5_path, out_dir):
     """All figures of a scene into `out_dir`; returns their paths."""
     out_dir = Path(out_dir)
-    paths = [out_dir / "boundaries.png", out_dir / "width.png"]
+    paths = [out_dir / f"{n}.png" for n in FIGURES]
     plot_boundaries(h5_path, paths[0])
     plot_width(h5_path, paths[1])
+    plot_outlet(h5_path, paths[2])
+    plot_snapshots(h5_path, paths[3])
     return paths
+
+
+FIGURES = ["boundaries", "width", "outlet", "snapshots"]

@@ -44,9 +44,10 @@ def number_unknowns(area_r, area_z, volume):
 
 @njit(cache=True)
 def corner_viscosity(mu, volume):
-    """Mean of mu over the open cells around each corner (z_j, r_i), (n_z + 1, n_r + 1).
-    The arithmetic mean lets stagnant material dominate a corner it shares with flowing
-    material, which is what holds the channel boundary still."""
+    """Geometric mean of mu over the open cells around each corner (z_j, r_i),
+    (n_z + 1, n_r + 1). An arithmetic mean would let one stagnant cell (mu_max) freeze every
+    corner it touches, so a flowing layer one or two cells thick on the stair-stepped crater
+    cone could not slide; the geometric mean keeps the contrast but lets the boundary shear."""
     n_z, n_r = mu.shape
     out = np.zeros((n_z + 1, n_r + 1))
     for j in range(n_z + 1):
@@ -56,9 +57,9 @@ def corner_viscosity(mu, volume):
             for jj in (j - 1, j):
                 for ii in (i - 1, i):
                     if 0 <= jj < n_z and 0 <= ii < n_r and volume[jj, ii] > 0.0:
-                        s += mu[jj, ii]
+                        s += np.log(mu[jj, ii])
                         c += 1
-            out[j, i] = s / c if c > 0 else 0.0
+            out[j, i] = np.exp(s / c) if c > 0 else 0.0
     return out
 
 

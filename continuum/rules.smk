@@ -6,6 +6,7 @@
 
 import yaml as _yaml
 from continuum.case import CaseError as _CaseError, load_case as _load_case
+from continuum.figures import FIGURES
 
 SCENES = list(config["scenes"])
 
@@ -44,10 +45,8 @@ rule continuum_figures:
     input:
         "results/continuum/{scene}/{scene}.h5",
     output:
-        boundaries=report("results/figures/{scene}/boundaries.png",
-                          caption="../report/boundaries.rst", category="{scene}", subcategory="continuum"),
-        width=report("results/figures/{scene}/width.png",
-                     caption="../report/width.rst", category="{scene}", subcategory="continuum"),
+        [report(f"results/figures/{{scene}}/{fig}.png", caption="../report/continuum_figures.rst",
+                category="{scene}", subcategory="continuum") for fig in FIGURES],
     log:
         "results/logs/continuum/{scene}_figures.log",
     benchmark:
@@ -58,7 +57,7 @@ rule continuum_figures:
 
 CONTINUUM_TARGETS = (
     expand("results/continuum/{scene}/summary.json", scene=SCENES)
-    + expand("results/figures/{scene}/{fig}.png", scene=SCENES, fig=["boundaries", "width"])
+    + expand("results/figures/{scene}/{fig}.png", scene=SCENES, fig=FIGURES)
 )
 
 

@@ -12,8 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum.case import load_case
+import json
+
+from continuum.case import CaseError, load_case
+from continuum.coefficients_source import scene_coefficients
+from continuum.discharge import simulate_kinematic
 from continuum.grid import build_grid
+from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
+                              segregation_index, weight_fractions)
 from continuum.output import write_result, write_summary
 from continuum.stagnant import StagnantZoneModel, retained_material_expected
 
@@ -97,16 +103,100 @@ def grid_group(grid):
     }}
 
 
-def run_scene(case_path, out_h5, summary_json=None, overrides=None):
+def needs_transport(case):
+    """Species equations run only for mixtures; a single-size scene's outlet stream is the
+    stagnant-zone model's discharge (Q until the end) and needs no transport."""
+    return len(case.species) > 1
+
+
+def discharge_results(case, grid, model, coefficients, snapshot_times, progress=None):
+    """Run the species transport and sample the outlet. Returns (groups, summary)."""
+    end_time = case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
+    run = simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times, progress)
+    rho = case.params["mixture"]["solid_density_kg_m3"] * case.fill_solids_fraction
+    edges, mass, rate = sample_outlet(run.times, run.outlet_volume, end_time,
+                                      case.params["report"]["n_times"] - 1, rho)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w = weight_fractions(mass)
+    names = case.species
+    initial = run.initial.sum(axis=(1, 2))
+    final = run.final.sum(axis=(1, 2))
+    out = run.outlet_volume.sum(axis=0)
+    fill_w = initial / initial.sum()
+    retained_w = final / final.sum() if final.sum() > 0 else np.full(len(names), np.nan)
+    snaps = {}
+    for k, (t, snap) in enumerate(sorted(run.snapshots.items())):
+        snaps[f"{k:03d}"] = {"time_s": t,
+                             "composition": (snap["composition"], "1"),
+                             "material_fraction": (snap["material_fraction"], "1"),
+                             "flowing": (snap["flowing"].astype(np.int8), "1"),
+                             "u_r": (snap["u_r"], "m s-1"), "u_z": (snap["u_z"], "m s-1"),
+                             "strain_rate": (snap["strain_rate"], "s-1")}
+    groups = {
+        "outlet": {
+            "species": np.array([n.encode() for n in names]),
+            "sample_edges": (edges, "s"), "sample_centres": (centres, "s"),
+            "mass_flow": (rate, "kg s-1"), "mass": (mass, "kg"), "weight_fraction": (w, "1"),
+            "step_times": (run.times, "s"), "step_volume": (run.outlet_volume, "m3"),
+            "discharged_mass": (out * rho, "kg"),
+        },
+        "inventory": {
+            "initial_mass": (initial * rho, "kg"), "final_mass": (final * rho, "kg"),
+            "discharged_mass": (out * rho, "kg"),
+            "final_fields": {"species_volume": (run.final, "m3")},
+        },
+        "snapshots": snaps,
+        "solver": {"statistics_json": json.dumps(run.stats), "closure": "kinematic"},
+        "coefficients": {"diffusion": (coefficients.diffusion, coefficients.provenance["units"]),
+                         "shear_segregation": (coefficients.shear_segregation, coefficients.provenance["units"]),
+                         "percolation": (coefficients.percolation, coefficients.provenance["units"]),
+                         "provenance_json": json.dumps(coefficients.provenance)},
+    }
+    conservation = np.abs(initial - final - out) / initial
+    summary = {
+        "outlet_crossing_times_s": crossing_times(centres, w, names),
+        "outlet_composition_at_discharged_mass_quartiles": quartile_compositions(mass, names),
+        "outlet_initial_weight_fractions": {n: float(w[0, k]) for k, n in enumerate(names)},
+        "fill_weight_fractions": {n: float(fill_w[k]) for k, n in enumerate(names)},
+        "retained_weight_fractions": {n: float(retained_w[k]) for k, n in enumerate(names)},
+        "discharged_mass_kg": float(out.sum() * rho),
+        "retained_mass_kg": float(final.sum() * rho),
+        "outlet_segregation_index": segregation_index(mass, fill_w),
+        "species_conservation_max_relative_error": float(conservation.max()),
+        "solver_steps": run.stats["steps"],
+        "solver_step_limited_by": run.stats["step_limited_by"],
+        "transport_wall_time_s": run.stats["wall_time_s"],
+        "coefficients": {"mode": coefficients.provenance["mode"],
+                         "provenance": coefficients.provenance,
+                         "diffusion": coefficients.diffusion.tolist(),
+                         "shear_segregation": coefficients.shear_segregation.tolist(),
+                         "percolation": coefficients.percolation.tolist()},
+    }
+    return groups, summary
+
+
+def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_file=None,
+              progress=None):
     """Run a scene end to end and write its results. Returns the summary dict."""
     start = time.perf_counter()
     case = load_case(case_path, overrides)
+    if case.params["physics"]["flow_closure"] != "kinematic":
+        raise CaseError(f"{case.source}: physics.flow_closure = "
+                        f"{case.params['physics']['flow_closure']!r} is not available in this "
+                        f"version; allowed: 'kinematic'")
+    coefficients = scene_coefficients(case, coefficient_file) if needs_transport(case) else None
     n_r, n_z = case.mesh_shape
     grid = build_grid(case.hopper, case.surface, n_r, n_z)
     model = build_model(case)
     groups, summary = stagnant_results(case, grid, model)
     groups.update(grid_group(grid))
+    if needs_transport(case):
+        times = groups["stagnant"]["boundary_times"][0]
+        g2, s2 = discharge_results(case, grid, model, coefficients, times, progress)
+        groups.update(g2)
+        summary.update(s2)
     summary = {"scene": case.name, **summary, "mesh_n_r": n_r, "mesh_n_z": n_z,
+               "flow_closure": case.params["physics"]["flow_closure"],
                "wall_time_s": time.perf_counter() - start}
     write_result(out_h5, case, groups)
     summary_json = summary_json or Path(out_h5).with_name("summary.json")

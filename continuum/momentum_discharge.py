@@ -1,0 +1,145 @@
+"""Discharge of a single-fraction fill with the momentum closure: the time loop that alternates
+the momentum solve (`continuum.momentum`) and the bounded TVD transport of the solids fraction
+(`continuum.advection`), with the diagnostics of issue 3 (outlet rate, stagnant speed, width of
+the flowing zone, end of discharge, volume balance). The orchestrator `continuum.run` owns the
+scene-level loop with species and output; this module is the momentum closure's reference loop,
+used by the scene tests and the flow benchmark.
+
+Coupling, per step of length dt (s):
+1. momentum at t -> t + dt from phi(t): face fluxes F (divergence-free, F_z[0] = -Q per ring);
+2. transport phi(t) -> phi(t + dt) with F. Air enters through the open top: the transport kernel
+   takes the inside cell's value on the top face, so the top inflow is passed to it with zero
+   flux (the air it carries holds no solids, phi = 0, which is what a zero flux contributes);
+   top outflow (material pushed out of the domain, none in practice) is kept and counted;
+3. dt for the next step from the transport Courant number, at most max_step.
+
+Diagnostics (every `sample_every` steps):
+* outlet: volume rate (m^3/s, Q by construction) and bulk-material rate = solids rate / phi_max;
+* stagnant speed ratio: largest cell speed among cells holding material (phi > phi_max / 2)
+  with T_c > t, over the outlet speed Q / A_out; also excluding the transition band (cells
+  face-adjacent to flowing cells), where the cell-centred speed averages in a face shared with
+  the flowing zone;
+* width of the flowing zone at a height: 2 r where the cell speed at that level falls below
+  `flow_threshold` (default 1e-2; also recorded at 1e-3, "width_1e-3") times the outlet speed (linear interpolation between ring centres; the level
+  between two rows is the mean of both rows' speeds). NaN once the free surface at the wall is
+  below the level;
+* material volume inside (sum phi V / phi_max) and discharged, for the volume balance.
+"""
+
+import time
+
+import numpy as np
+
+from continuum.advection import advect_fraction
+
+
+def speed_width(speed, r_centers, threshold):
+    """Width 2 r (m) of the region from the axis where the speed exceeds `threshold` (m/s),
+    interpolated linearly in r between ring centres; 0 if the axis ring is below threshold."""
+    above = speed >= threshold
+    if not above[0]:
+        return 0.0
+    k = int(np.argmin(above)) if not above.all() else len(speed)
+    if k >= len(speed):
+        return 2.0 * r_centers[-1]
+    s0, s1 = speed[k - 1], speed[k]
+    frac = (s0 - threshold) / (s0 - s1)
+    return 2.0 * (r_centers[k - 1] + frac * (r_centers[k] - r_centers[k - 1]))
+
+
+def level_speed(speed, grid, height):
+    """Cell speeds interpolated linearly in z to `height` (m), per ring."""
+    zc = grid.z_centers
+    j = int(np.clip(np.searchsorted(zc, height) - 1, 0, len(zc) - 2))
+    w = np.clip((height - zc[j]) / (zc[j + 1] - zc[j]), 0.0, 1.0)
+    return (1.0 - w) * speed[j] + w * speed[j + 1]
+
+
+def band_cells(flowing):
+    """Stagnant cells face-adjacent to a flowing cell."""
+    nb = np.zeros_like(flowing)
+    nb[1:] |= flowing[:-1]
+    nb[:-1] |= flowing[1:]
+    nb[:, 1:] |= flowing[:, :-1]
+    nb[:, :-1] |= flowing[:, 1:]
+    return nb & ~flowing
+
+
+def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=100,
+                  flow_threshold=1e-2, progress=None):
+    """Run the momentum-closure discharge from solids fraction phi0 to t_end (s).
+    Returns a dict of time series (numpy arrays) and totals; see the module docstring."""
+    grid = solver.grid
+    open_cell = grid.volume > 0.0
+    phi = phi0.copy()
+    initial = float(np.sum(phi * grid.volume))          # solids volume, m^3
+    discharged = 0.0
+    lost_top = 0.0
+    t, dt = 0.0, solver.max_step
+    u_out = solver.outlet_speed
+    series = {k: [] for k in ("t", "dt", "outlet_volume_rate", "outlet_material_rate",
+                              "stagnant_ratio", "stagnant_ratio_outside_band", "width",
+                              "width_1e-3", "width_mask", "inside", "discharged", "n_flowing")}
+    last_discharged, last_t = 0.0, 0.0
+    wall0 = time.perf_counter()
+    n = 0
+    wall_r = grid.r_centers[-1]
+    while t < t_end - 1e-12:
+        dt = min(dt, t_end - t)
+        F_r, F_z, u_r, u_z, p, mu_b, stats = solver.step(phi, t, dt)
+        F_adv = F_z.copy()
+        F_adv[-1] = np.maximum(F_z[-1], 0.0)             # air inflow carries no solids
+        top_out = float(dt * np.sum(F_adv[-1] * phi[-1]))
+        phi, out = advect_fraction(phi, open_cell, grid.volume, F_r, F_adv, dt)
+        discharged += out
+        lost_top += top_out
+        t += dt
+        n += 1
+        if n % sample_every == 0 or t >= t_end - 1e-12:
+            speed = solver.cell_speed()
+            material = phi > 0.5 * max_packing
+            flowing = stats["flowing"]
+            stagnant = material & ~flowing
+            band = band_cells(flowing)
+            ratio = speed[stagnant].max() / u_out if stagnant.any() else 0.0
+            outside = stagnant & ~band
+            ratio_out = speed[outside].max() / u_out if outside.any() else 0.0
+            # the level still holds a stagnant annulus while the wall ring is filled there
+            j_lvl = int(np.searchsorted(grid.z_faces, width_height) - 1)
+            filled_at_wall = phi[min(j_lvl + 1, grid.n_z - 1), -1] > 0.5 * max_packing
+            if filled_at_wall:
+                lvl = level_speed(speed, grid, width_height)
+                w = speed_width(lvl, grid.r_centers, flow_threshold * u_out)
+                w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
+                wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
+                                 grid.r_centers, 0.5)
+            else:
+                w = w3 = wm = np.nan
+            rate = (discharged - last_discharged) / (t - last_t) / max_packing
+            last_discharged, last_t = discharged, t
+            for k, v in (("t", t), ("dt", dt), ("outlet_volume_rate", -F_z[0].sum()),
+                         ("outlet_material_rate", rate), ("stagnant_ratio", ratio),
+                         ("stagnant_ratio_outside_band", ratio_out), ("width", w),
+                         ("width_1e-3", w3),
+                         ("width_mask", wm), ("inside", float(np.sum(phi * grid.volume))),
+                         ("discharged", discharged), ("n_flowing", stats["n_flowing"])):
+                series[k].append(v)
+            if progress is not None:
+                progress(t, series, time.perf_counter() - wall0)
+        dt = solver.max_time_step()
+    result = {k: np.asarray(v) for k, v in series.items()}
+    inside = float(np.sum(phi * grid.volume))
+    result.update(phi=phi, initial=initial, final_inside=inside, total_discharged=discharged,
+                  lost_top=lost_top, n_steps=n, n_factorisations=solver.n_factorisations,
+                  wall_time=time.perf_counter() - wall0,
+                  balance_error=abs(inside + discharged + lost_top - initial) / initial)
+    return result
+
+
+def discharge_end(t, material_rate, flow_rate, fraction=0.5):
+    """First time after which the bulk-material outflow stays below `fraction` of Q, s."""
+    above = material_rate >= fraction * flow_rate
+    if not above.any():
+        return np.nan
+    last = int(np.flatnonzero(above)[-1])
+    return float(t[last + 1]) if last + 1 < len(t) else np.nan
