@@ -48,6 +48,10 @@ def _from_file(case, path, scaled):
                         f"coefficients stage for material {case.params['material']!r})")
     text = path.read_text()
     data = json.loads(text)
+    if data.get("usable") is False:
+        raise CaseError(f"{case.source}: the coefficient file {path} is marked unusable "
+                        f"({'; '.join(data.get('warnings', [])) or 'no plateau reached'}); rerun the "
+                        f"DEM stage longer or choose physics.coefficients: paper")
     values = {}
     for name, key in KEYS.items():
         field = f"{name}_scaled" if scaled else key
@@ -56,7 +60,11 @@ def _from_file(case, path, scaled):
             if sp not in data["species"]:
                 raise CaseError(f"{case.source}: species {sp!r} is not in {path} "
                                 f"(it has {sorted(data['species'])})")
-            row.append(float(data["species"][sp][field]["value"]))
+            value = data["species"][sp].get(field, {}).get("value")
+            if value is None:
+                raise CaseError(f"{case.source}: {path} has no value for {sp}.{field} "
+                                f"(plateau not reached?); it cannot be used")
+            row.append(float(value))
         values[name] = np.array(row)
     provenance = {"mode": "scaled" if scaled else "file", "file": str(path),
                   "file_sha256": hashlib.sha256(text.encode()).hexdigest(),
