@@ -11,7 +11,14 @@ Coupling, per step of length dt (s):
    takes the inside cell's value on the top face, so the top inflow is passed to it with zero
    flux (the air it carries holds no solids, phi = 0, which is what a zero flux contributes);
    top outflow (material pushed out of the domain, none in practice) is kept and counted;
-3. dt for the next step from the transport Courant number, at most max_step.
+3. optional compaction (`settling_speed`, m/s; None: off): in flowing cells, solids fall into
+   a partly filled cell below (`settle_solids`). The one-fluid model advects phi with the bulk
+   velocity and has no mechanism that refills a diluted cell: the channel, faster on the axis
+   than at its edges, draws the air-material interface down the axis and numerical diffusion
+   spreads it into a diluted column that reaches the outlet (without compaction the solids
+   outflow of scene 6.1 falls to ~0.6-0.75 Q after 40 s). The paper keeps "the flowing channel
+   maintained filled" (its Fig 2); this is our closure for it, not the paper's;
+4. dt for the next step from the transport Courant number, at most max_step.
 
 Diagnostics (every `sample_every` steps):
 * outlet: volume rate (m^3/s, Q by construction) and bulk-material rate = solids rate / phi_max;
@@ -29,8 +36,34 @@ Diagnostics (every `sample_every` steps):
 import time
 
 import numpy as np
+from numba import njit
 
 from continuum.advection import advect_fraction
+
+
+@njit(cache=True)
+def settle_solids(phi, volume, area_z, flowing, max_packing, speed, dt):
+    """Compaction of flowing material: solids fall from a flowing cell into the cell below at
+    the hindered-settling rate speed * area * phi_up * (1 - phi_low / phi_max) (m^3/s of
+    solids), limited by the solids available above and the room below; air is displaced
+    upwards. Conservative, and bounded (0 <= phi <= phi_max) by construction. Returns the
+    solids volume moved (m^3). Sweeps from the bottom up, so a column compacts in one pass."""
+    n_z, n_r = phi.shape
+    moved = 0.0
+    for j in range(1, n_z):
+        for i in range(n_r):
+            if not flowing[j, i] or area_z[j, i] <= 0.0:
+                continue
+            up, low = phi[j, i], phi[j - 1, i]
+            room = (max_packing - low) * volume[j - 1, i]
+            if up <= 0.0 or room <= 0.0:
+                continue
+            g = speed * area_z[j, i] * up * (1.0 - low / max_packing) * dt
+            g = min(g, up * volume[j, i], room)
+            phi[j, i] -= g / volume[j, i]
+            phi[j - 1, i] += g / volume[j - 1, i]
+            moved += g
+    return moved
 
 
 def speed_width(speed, r_centers, threshold):
@@ -66,7 +99,7 @@ def band_cells(flowing):
 
 
 def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=100,
-                  flow_threshold=1e-2, progress=None):
+                  flow_threshold=1e-2, settling_speed=None, progress=None):
     """Run the momentum-closure discharge from solids fraction phi0 to t_end (s).
     Returns a dict of time series (numpy arrays) and totals; see the module docstring."""
     grid = solver.grid
@@ -91,6 +124,9 @@ def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=1
         F_adv[-1] = np.maximum(F_z[-1], 0.0)             # air inflow carries no solids
         top_out = float(dt * np.sum(F_adv[-1] * phi[-1]))
         phi, out = advect_fraction(phi, open_cell, grid.volume, F_r, F_adv, dt)
+        if settling_speed:
+            settle_solids(phi, grid.volume, grid.area_z, stats["flowing"], max_packing,
+                          settling_speed, dt)
         discharged += out
         lost_top += top_out
         t += dt
