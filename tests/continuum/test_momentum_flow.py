@@ -1,0 +1,126 @@
+"""Momentum solver on small meshes: rest with the outlet closed, outlet flux, discrete
+divergence, stagnant speed, volume balance with transport, and failure reporting."""
+
+import numpy as np
+import pytest
+
+from continuum.advection import advect_fraction
+from continuum.geometry import FillSurface, Hopper
+from continuum.grid import build_grid
+from continuum.momentum import MomentumDivergence, MomentumSolver, outlet_flow_rate
+from continuum.momentum_discharge import run_discharge, settle_solids
+from continuum.stagnant import StagnantZoneModel
+from continuum.viscosity import ViscosityParams
+
+REPOSE = np.radians(34.0)
+RHO_S, PHI_MAX, Q = 900.0, 0.66, 0.98e-3
+
+
+def scene_6_1(n_r=7, n_z=20, rim=0.94, flow_rate=Q):
+    R = 0.325
+    hopper = Hopper(R, 0.94 + 2 * 0.94 / n_z, 0.0, 0.0325, R)
+    surface = FillSurface(rim, 0.0, R)
+    grid = build_grid(hopper, surface, n_r, n_z + 2)
+    if flow_rate > 0:
+        model = StagnantZoneModel.build(hopper, surface, REPOSE, 0.005, flow_rate, 0.1)
+        tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    else:
+        model, tc = None, np.full(grid.shape, np.inf)
+    solver = MomentumSolver(grid, RHO_S, ViscosityParams(REPOSE, PHI_MAX), tc, flow_rate)
+    return grid, model, solver, PHI_MAX * grid.fill
+
+
+def test_rest_with_closed_outlet_is_hydrostatic():
+    grid, _, solver, phi = scene_6_1(rim=0.6, flow_rate=0.0)    # air above 0.6 m
+    for k in range(5):
+        F_r, F_z, u_r, u_z, p, mu, stats = solver.step(phi, k * 1e-3, 1e-3)
+    assert np.abs(u_r).max() < 1e-10 and np.abs(u_z).max() < 1e-10
+    # discrete hydrostatics: p = 0 at the top face, rho g over each half / full cell below
+    rho = solver.density(phi)[:, 0]
+    dz = grid.dz
+    face_rho = 0.5 * (rho[1:] + rho[:-1])
+    expected = np.empty(grid.n_z)
+    expected[-1] = rho[-1] * 9.81 * 0.5 * dz
+    for j in range(grid.n_z - 2, -1, -1):
+        expected[j] = expected[j + 1] + face_rho[j] * 9.81 * dz
+    assert np.allclose(p, expected[:, None], rtol=1e-9, atol=1e-9)
+
+
+def test_outlet_flux_divergence_and_stagnant_speed():
+    grid, model, solver, phi = scene_6_1()
+    t, dt = 0.0, 1e-3
+    ratios = []
+    while t < 4.0:          # the channel reaches the surface at 2.8 s
+        F_r, F_z, u_r, u_z, p, mu, stats = solver.step(phi, t, dt)
+        t += dt
+        if t > 3.5:
+            speed = solver.cell_speed()
+            stagnant = ~stats["flowing"] & (phi > 0.5 * PHI_MAX)
+            ratios.append(speed[stagnant].max() / solver.outlet_speed)
+    assert F_z[0].sum() == pytest.approx(-Q, rel=1e-13)
+    net = F_r[:, 1:] - F_r[:, :-1] + F_z[1:] - F_z[:-1]
+    assert np.abs(net).max() < 1e-12 * Q
+    assert F_z[-1].sum() == pytest.approx(-Q, rel=1e-10)        # air enters at the top
+    assert max(ratios) < 1e-3
+    assert stats["linear_residual"] < 1e-10
+
+
+def test_volume_balance_and_outlet_rate_with_transport():
+    grid, model, solver, phi0 = scene_6_1()
+    res = run_discharge(solver, phi0, 6.0, 0.47, PHI_MAX, sample_every=500,
+                        settling_speed=0.2)
+    assert res["balance_error"] < 1e-10
+    assert res["lost_top"] < 1e-7 * res["initial"]      # material reaching the open top (counted)
+    assert np.all(res["phi"] >= -1e-14) and np.all(res["phi"] <= PHI_MAX * (1 + 1e-12))
+    assert np.allclose(res["outlet_volume_rate"], Q, rtol=1e-12)
+    assert np.allclose(res["outlet_material_rate"], Q, rtol=1e-2)
+
+
+def test_settling_is_conservative_and_bounded():
+    rng = np.random.default_rng(1)
+    grid, _, _, _ = scene_6_1()
+    phi = rng.uniform(0.0, PHI_MAX, grid.shape)
+    before = np.sum(phi * grid.volume)
+    flowing = np.ones(grid.shape, dtype=bool)
+    for _ in range(1000):
+        settle_solids(phi, grid.volume, grid.area_z, flowing, PHI_MAX, 0.2, 1e-2)
+    assert np.sum(phi * grid.volume) == pytest.approx(before, rel=1e-13)
+    assert phi.min() >= 0.0 and phi.max() <= PHI_MAX * (1 + 1e-12)
+    # compacted: the bottom fills up (hindered settling approaches phi_max asymptotically)
+    assert np.all(phi[0] > 0.98 * PHI_MAX)
+    assert np.all(phi[-1] < 0.02 * PHI_MAX)
+
+
+def test_fraction_out_of_bounds_names_time_and_cell():
+    grid, _, solver, phi = scene_6_1()
+    phi = phi.copy()
+    phi[3, 2] = 0.9
+    with pytest.raises(MomentumDivergence, match=r"t = 1.5 s.*\(j=3, i=2\)"):
+        solver.step(phi, 1.5, 1e-3)
+
+
+def test_nan_is_reported():
+    grid, _, solver, phi = scene_6_1()
+    solver.u_z[5, 1] = np.nan           # corrupt the previous velocity
+    with pytest.raises(MomentumDivergence, match="not finite"):
+        solver.step(phi, 0.0, 1e-3)
+
+
+def test_controlled_rate_above_free_fall_warns():
+    hopper = Hopper(0.325, 0.94, 0.0, 0.0325, 0.325)
+    with pytest.warns(UserWarning, match="free-fall"):
+        outlet_flow_rate("controlled", hopper, 5e-3)
+    assert outlet_flow_rate("free_fall", hopper) == pytest.approx(
+        0.58 * 9.81**0.5 * 0.065**2.5)
+    assert outlet_flow_rate("closed", hopper) == 0.0
+
+
+def test_adaptive_step_is_capped():
+    grid, _, solver, phi = scene_6_1()
+    solver.step(phi, 0.0, 1e-3)
+    assert solver.max_time_step() <= 1e-3
+    solver.max_step = 10.0
+    dt = solver.max_time_step()
+    out = np.maximum(solver.F_r[:, 1:], 0) - np.minimum(solver.F_r[:, :-1], 0) \
+        + np.maximum(solver.F_z[1:], 0) - np.minimum(solver.F_z[:-1], 0)
+    assert np.max(out * dt / grid.volume) == pytest.approx(solver.cfl, rel=1e-12)

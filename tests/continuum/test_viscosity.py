@@ -1,0 +1,53 @@
+"""Pseudo-viscosity: stagnant / flowing switch at T_c, the Drucker-Prager law with its bounds,
+the linear transition band and eq 2b."""
+
+import numpy as np
+import pytest
+
+from continuum.viscosity import ViscosityParams, drucker_prager, pseudo_viscosity
+
+PHI_R = np.radians(34.0)
+
+
+def test_drucker_prager_value_and_bounds():
+    s = np.sin(PHI_R)
+    mu = drucker_prager(2000.0, 3.0, s, 0.66, 0.1, 1.0, 1e6)
+    assert mu == pytest.approx(2000.0 * s / (0.66 * np.sqrt(9.0 + 0.01)), rel=1e-14)
+    assert drucker_prager(2000.0, 0.0, s, 0.66, 1e-9, 1.0, 1e6) == 1e6       # capped
+    assert drucker_prager(-50.0, 3.0, s, 0.66, 0.1, 1.0, 1e6) == 1.0         # tension: floor
+    # bulk stress of packed flowing material at a high rate is the yield stress p sin(phi)
+    gd = 1e3
+    assert 0.66 * drucker_prager(2000.0, gd, s, 0.66, 0.1, 1.0, 1e6) * gd == pytest.approx(
+        2000.0 * s, rel=1e-6)
+
+
+def test_switch_band_and_bulk_average():
+    params = ViscosityParams(PHI_R, band_cells=2, mu_air=1e-5)
+    n_z, n_r = 3, 6
+    tc = np.tile(np.array([0.0, 0.0, 5.0, 6.0, 7.0, 8.0]), (n_z, 1))   # flows at r < 2 cells
+    phi = np.full((n_z, n_r), 0.66)
+    phi[2] = 0.33
+    p = np.full((n_z, n_r), 1000.0)
+    gd = np.full((n_z, n_r), 2.0)
+    vol = np.ones((n_z, n_r))
+    mu_g, mu_b, flowing, mean = pseudo_viscosity(params, tc, 1.0, phi, vol, p, gd)
+    dp = 1000.0 * np.sin(PHI_R) / (0.66 * np.sqrt(4.0 + 0.01))
+    assert np.all(flowing[:, :2]) and not flowing[:, 2:].any()
+    assert np.allclose(mu_g[:, :2], dp)
+    assert mean == pytest.approx(dp)
+    # band: two layers, linear from the mean flowing value to mu_max
+    assert np.allclose(mu_g[:, 2], dp + (1 / 3) * (1e6 - dp))
+    assert np.allclose(mu_g[:, 3], dp + (2 / 3) * (1e6 - dp))
+    assert np.allclose(mu_g[:, 4:], 1e6)
+    assert np.allclose(mu_b, phi * mu_g + (1 - phi) * 1e-5)
+    # at t >= every T_c everything flows
+    _, _, flowing, _ = pseudo_viscosity(params, tc, 8.0, phi, vol, p, gd)
+    assert flowing.all()
+
+
+def test_nothing_flows_before_critical_time():
+    params = ViscosityParams(PHI_R)
+    tc = np.full((2, 2), 3.0)
+    one = np.ones((2, 2))
+    mu_g, _, flowing, mean = pseudo_viscosity(params, tc, 2.9, 0.66 * one, one, one, one)
+    assert not flowing.any() and np.all(mu_g == 1e6) and mean == 1e6
