@@ -1,0 +1,140 @@
+"""The kinematic-closure time loop as one numba kernel (see `discharge.py` for the algorithm).
+
+`advance` takes the state and every constant array, steps until `t_stop` or until its record
+buffers are full, and returns; the Python orchestrator calls it between snapshot times. Keeping
+the whole step inside one compiled function removes the per-step interpreter cost, which was
+most of the run time on the paper's meshes.
+"""
+
+import numpy as np
+from numba import njit
+
+from continuum.advection import outflow_rate
+from continuum.kinematic import channel_fluxes, channel_top, material_at
+from continuum.segregation import GAMMA_DOT_FLOOR, segregation_fluxes, strain_rate
+from continuum.transport import species_step
+
+# step-limit codes recorded per step
+LIMITS = ("courant", "positivity", "apex", "segregation", "max_step", "end")
+COURANT, POSITIVITY, APEX, SEGREGATION, MAX_STEP, END = range(6)
+
+
+@njit(cache=True)
+def crater_apex(t, flow_rate, end_vacated, vacated_table, apex_table):
+    """z_a(t) from Q t = V_vac(z_a), as `StagnantZoneModel.crater_apex`."""
+    vac = min(t * flow_rate, end_vacated)
+    return np.interp(vac, vacated_table, apex_table)
+
+
+@njit(cache=True)
+def segregation_step_bound(D, S, P, d, gamma_max, h, scaled, cfl):
+    """Explicit bound for the segregation fluxes (s), as `segregation.stable_step`."""
+    scale = gamma_max * np.max(d) ** 2 if scaled else 1.0
+    dmax = np.max(np.abs(D)) * scale
+    smax = (np.max(S) - np.min(S)) * scale
+    pmax = (np.max(P) - np.min(P)) * scale
+    dlng = np.log((gamma_max + GAMMA_DOT_FLOOR) / GAMMA_DOT_FLOOR) / h
+    vmax = smax * dlng + pmax / np.min(d)
+    bound = np.inf
+    if dmax > 0.0:
+        bound = min(bound, h * h / (4.0 * dmax))
+    if vmax > 0.0:
+        bound = min(bound, cfl * h / vmax)
+    return bound
+
+
+@njit(cache=True)
+def advance(m, M, t, dt, t_stop,
+            full, apex_lo, apex_hi, table, tc, volume, area_r, area_z, outlet_area,
+            r_faces, z_faces, r_centers, dr, dz, B,
+            flow_rate, end_vacated, vacated_table, apex_table,
+            D, S, P, d, scaled, segregating, cfl, max_step, dt_apex, positivity_tol,
+            rec_t, rec_out, rec_limit, n_rec):
+    """Step from t to t_stop (or until the record buffers are full). Returns
+    (m, M, t, dt, n_rec, status, F_r, F_z, gamma, flowing); status 0 = reached t_stop,
+    1 = buffers full, 2 = no admissible step (the caller raises)."""
+    n_k, n_z, n_r = m.shape
+    gamma = np.zeros((n_z, n_r))
+    flowing = np.zeros((n_z, n_r), dtype=np.bool_)
+    F_r = np.zeros((n_z, n_r + 1))
+    F_z = np.zeros((n_z + 1, n_r))
+    vol_max = volume.max()
+    h = min(dr, dz)
+    gamma_max = 1.0
+    while t < t_stop * (1.0 - 1e-12):
+        if n_rec >= rec_t.shape[0]:
+            return m, M, t, dt, n_rec, 1, F_r, F_z, gamma, flowing
+        # candidate step: the smallest of the a-priori bounds, growing at most 2x per step
+        limit = APEX
+        bound = dt_apex
+        if max_step < bound:
+            limit, bound = MAX_STEP, max_step
+        if segregating:
+            sb = segregation_step_bound(D, S, P, d, gamma_max, h, scaled, 0.4)
+            if sb < bound:
+                limit, bound = SEGREGATION, sb
+        dt = min(bound, 2.0 * dt)
+        if t_stop - t <= dt:
+            dt = t_stop - t
+            limit = END
+        ok = False
+        for attempt in range(60):
+            t_new = t + dt
+            M_new = material_at(crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table),
+                                full, apex_lo, apex_hi, table)
+            loss = np.maximum(M - M_new, 0.0) / dt
+            S_total = 0.0
+            for j in range(n_z):
+                for i in range(n_r):
+                    flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0
+                    S_total += loss[j, i]
+            for i in range(n_r):
+                if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
+                    flowing[0, i] = True
+            target = channel_top(M_new, full, flowing)
+            F_r, F_z = channel_fluxes(S_total, target, flowing, r_faces, z_faces, outlet_area, B)
+            out = outflow_rate(F_r, F_z)
+            courant = 0.0
+            for j in range(n_z):
+                for i in range(n_r):
+                    if out[j, i] > 0.0:
+                        courant = max(courant, out[j, i] * dt / M[j, i])
+            if courant > cfl:
+                dt *= 0.9 * cfl / courant
+                limit = COURANT
+                continue
+            if segregating:
+                active = flowing & (M > 0.0) & (M_new > 0.0)
+                gamma = strain_rate(F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing)
+                gamma_max = max(gamma.max(), 1.0)
+                c = np.zeros((n_k, n_z, n_r))
+                for j in range(n_z):
+                    for i in range(n_r):
+                        if M[j, i] > 0.0:
+                            for k in range(n_k):
+                                c[k, j, i] = m[k, j, i] / M[j, i]
+                J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
+            else:
+                J_r = np.zeros((n_k, n_z, n_r + 1))
+                J_z = np.zeros((n_k, n_z + 1, n_r))
+            m_try, out_k = species_step(m, M, loss, F_r, F_z, J_r, J_z, target, dt)
+            bad = False
+            for v in m_try.ravel():
+                if not (v >= -positivity_tol * vol_max):   # also catches NaN
+                    bad = True
+                    break
+            if not bad:
+                ok = True
+                break
+            dt *= 0.5
+            limit = POSITIVITY
+        if not ok:
+            return m, M, t, dt, n_rec, 2, F_r, F_z, gamma, flowing
+        m = m_try
+        M = M_new
+        t = t_new
+        rec_t[n_rec] = t
+        rec_out[n_rec] = out_k
+        rec_limit[n_rec] = limit
+        n_rec += 1
+    return m, M, t, dt, n_rec, 0, F_r, F_z, gamma, flowing
