@@ -10,7 +10,7 @@ Each step (explicit, adaptive):
   5. species step (`transport.py`); outlet volumes per species recorded.
 The step is the largest that keeps (a) the transport Courant number sum_out(F) dt / M <= cfl in
 every cell, (b) the crater apex moving at most a quarter cell per step, (c) the explicit
-segregation bound (`segregation.stable_step`), and (d) time.max_step_s when the scene sets it;
+segregation bound (`discharge_kernel.segregation_step_bound`), and (d) time.max_step_s when the scene sets it;
 the bound that was active is counted and reported.
 """
 

@@ -28,7 +28,9 @@ def crater_apex(t, flow_rate, end_vacated, vacated_table, apex_table):
 
 @njit(cache=True)
 def segregation_step_bound(D, S, P, d, gamma_max, h, scaled, cfl):
-    """Explicit bound for the segregation fluxes (s), as `segregation.stable_step`."""
+    """Largest explicit step (s) for the segregation fluxes: diffusion dt <= h^2 / (4 D) and drift
+    |v| dt <= cfl h, with the largest coefficient magnitudes and ln(gamma_dot) gradients bounded
+    by ln((gamma_max + floor) / floor) / h."""
     scale = gamma_max * np.max(d) ** 2 if scaled else 1.0
     dmax = np.max(np.abs(D)) * scale
     smax = (np.max(S) - np.min(S)) * scale

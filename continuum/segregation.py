@@ -139,22 +139,3 @@ def segregation_fluxes(c, gamma_dot, active, area_r, area_z, dr, dz, D, S, P, d,
                 for k in range(n_k):
                     J_z[k, j, i] = out[k]
     return J_r, J_z
-
-
-def stable_step(D, S, P, d, gamma_max, dr, dz, scaled, cfl=0.4):
-    """Largest explicit step (s) for the segregation fluxes: diffusion dt <= h^2 / (4 D) and drift
-    |v| dt <= cfl h, with the largest coefficient magnitudes and ln(gamma_dot) gradients bounded by
-    ln((gamma_max + floor) / floor) / h."""
-    h = min(dr, dz)
-    scale = gamma_max * np.max(d) ** 2 if scaled else 1.0
-    dmax = np.max(np.abs(D)) * scale
-    smax = (np.max(S) - np.min(S)) * scale
-    pmax = (np.max(P) - np.min(P)) * scale
-    dlng = np.log((gamma_max + GAMMA_DOT_FLOOR) / GAMMA_DOT_FLOOR) / h
-    vmax = smax * dlng + pmax / np.min(d)
-    bounds = [np.inf]
-    if dmax > 0:
-        bounds.append(h**2 / (4.0 * dmax))
-    if vmax > 0:
-        bounds.append(cfl * h / vmax)
-    return float(min(bounds))
