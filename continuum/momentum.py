@@ -17,7 +17,8 @@ divergence-free in every cell, full, partly filled or empty.
 Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kernels`):
 * Face control volumes are open face area times spacing; viscous fluxes cross cell-centre
   surfaces (area = cell open volume / spacing, viscosity of the cell) and corner surfaces
-  (half of the adjacent face areas, mean viscosity of the open cells at the corner). The hoop
+  (half of the adjacent open face areas, geometric mean viscosity of the open cells at the
+  corner; the closed part of a surface is wall and carries the no-slip shear). The hoop
   term is mu u_r V / r_i^2 with r_i the radius of the face, the one place r enters the stencil.
   Second order in the interior on a uniform grid (tests/continuum/test_momentum_viscous.py).
 * Time: backward Euler for the viscous and pressure terms (mu_max = 1e6 Pa s does not limit dt),
@@ -47,6 +48,13 @@ Boundary conditions:
   Q = 0 closes the outlet. The outlet keeps pulling Q once the material above it is gone (then
   air leaves): the solids outflow is phi Q at the outlet faces, computed by the transport.
 * top: open to air as above.
+
+Known limitation (inherent in an incompressible bulk): until the channel of T_c <= t reaches
+the free surface (2.8 s in scene 6.1), the volume drawn from the outlet can only come from the
+top, so the stagnant plug above the channel tip moves (up to ~0.3 of the outlet speed at the
+very start, ~2-3e-2 later). Nedderman's model supplies that volume by dilation (drho/rho_fl),
+which a divergence-free bulk cannot. Once the channel is open, stagnant cells creep at ~5e-4
+of the outlet speed (mu_max = 1e6 Pa s against the shear of the channel and gravity).
 
 API:
     solver = MomentumSolver(grid, solid_density, ViscosityParams(...), critical_time, flow_rate)

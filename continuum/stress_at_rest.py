@@ -10,7 +10,7 @@ Vertical stress sigma_v (compressive, Pa) by slice balances, as functions of hei
       sigma_v = rho_b g h / (n - 1) (1 - (h / h_t)^(n - 1)) + sigma_t (h / h_t)^n
   (n = 1: sigma_v = h (sigma_t / h_t + rho_b g ln(h_t / h))).
 Full tensor (axisymmetric, r-z plane plus hoop), uniform across each slice except the shear:
-    sigma_zz = sigma_v,  sigma_rr = sigma_tt = K sigma_v,
+    sigma_zz = sigma_v,  sigma_rr = sigma_tt = K sigma_v  (cone_K in the cone),
     tau_rz = (r / R(z)) (R / 2) (rho_b g + d sigma_v / dz),
 the shear that makes the axial equilibrium d sigma_zz/dz + (1/r) d(r tau_rz)/dr = -rho_b g hold
 exactly (sign: tau_rz > 0 is the wall holding the material up); at the cylinder wall it is the
@@ -21,6 +21,11 @@ the rotation of the principal axes change where the geometry switches, as in Fig
 
 A heaped fill (paper section 6.3) enters the cylinder as a surcharge: y is measured from the
 equivalent flat surface, the rim plus one third of the heap height (same volume).
+
+With a single K the cone exponent n can be negative (K = 0.4, mu_w = 0.3 and a = 29 deg in scene
+6.3 give n = -0.77): the walls then support less than the slice weight and sigma_v grows
+towards the outlet as h^n. Walker's discharge ("passive") distribution factors, K > 1 in the
+cone, give n > 1 and a stress falling to zero at the apex; `cone_K` sets the cone's own ratio.
 
 Defaults, with the case schema: K = 0.4 (lateral pressure ratio, about 1 - sin(phi) for
 phi = 32-37 deg), mu_w = 0.3 (wall friction of plastics and lytag on steel). Both are case
@@ -66,18 +71,20 @@ class StressAtRest:
     K: float
     mu_w: float
     gravity: float
+    cone_K: float = None      # lateral ratio in the cone; None: K
 
     @classmethod
     def build(cls, hopper, surface, repose_angle, bulk_density, K=DEFAULT_K,
-              wall_friction=DEFAULT_WALL_FRICTION, gravity=GRAVITY):
+              wall_friction=DEFAULT_WALL_FRICTION, gravity=GRAVITY, cone_K=None):
         heap = surface.radius * np.tan(surface.heap_angle)
         return cls(hopper, surface.rim_height + heap / 3.0, float(bulk_density), float(K),
-                   float(wall_friction), float(gravity))
+                   float(wall_friction), float(gravity), cone_K)
 
     @property
     def cone_exponent(self):
         a = self.hopper.half_angle
-        return 2.0 * (self.K * (1.0 + self.mu_w / np.tan(a)) - 1.0)
+        k = self.K if self.cone_K is None else self.cone_K
+        return 2.0 * (k * (1.0 + self.mu_w / np.tan(a)) - 1.0)
 
     def sigma_v(self, z):
         """Vertical stress (Pa) at heights z (m); zero above the surface."""
@@ -105,7 +112,9 @@ class StressAtRest:
         R = self.hopper.wall_radius(z)
         tau = 0.5 * r * (self.density * self.gravity + dsv)
         tau = np.where(z < self.surface_height, tau, 0.0)
-        return self.K * sv, sv, self.K * sv, np.where(R > 0, tau, 0.0)
+        k_cone = self.K if self.cone_K is None else self.cone_K
+        k = np.where(z < self.hopper.cone_height, k_cone, self.K)
+        return k * sv, sv, k * sv, np.where(R > 0, tau, 0.0)
 
     def mean_stress(self, r, z):
         """Mean normal stress (sigma_rr + sigma_zz + sigma_tt) / 3, Pa."""
@@ -143,9 +152,11 @@ def figure_stress_at_rest(rest, grid, path=None):
     m = axes[0].pcolormesh(R, Z, p0 / 1e3, cmap="Greys", shading="flat")
     fig.colorbar(m, ax=axes[0], label="mean normal stress (kPa)")
     axes[0].set_title("(a) mean normal stress at rest")
-    scale = 0.8 * min(grid.dr, grid.dz) / np.nanmax(np.where(filled, s1, np.nan))
-    for (a, s, w) in ((ang, s1, 1.6), (ang + 0.5 * np.pi, s3, 1.0)):
-        L = np.where(filled, s * scale, 0.0)
+    # glyphs: the major axis at a fixed length (0.8 cell), the minor axis scaled by s3 / s1
+    cell = 0.8 * min(grid.dr, grid.dz)
+    ratio = np.where(s1 > 0, s3 / np.where(s1 > 0, s1, 1.0), 0.0)
+    for (a, f, w) in ((ang, np.ones_like(s1), 1.6), (ang + 0.5 * np.pi, ratio, 1.0)):
+        L = np.where(filled, f * cell, 0.0)
         dx, dy = 0.5 * L * np.sin(a), 0.5 * L * np.cos(a)
         axes[1].quiver(r - dx, z - dy, 2 * dx, 2 * dy, angles="xy", scale_units="xy", scale=1,
                        headwidth=0, headlength=0, headaxislength=0, width=0.004 * w / 1.6)

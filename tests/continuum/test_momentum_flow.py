@@ -124,3 +124,35 @@ def test_adaptive_step_is_capped():
     out = np.maximum(solver.F_r[:, 1:], 0) - np.minimum(solver.F_r[:, :-1], 0) \
         + np.maximum(solver.F_z[1:], 0) - np.minimum(solver.F_z[:-1], 0)
     assert np.max(out * dt / grid.volume) == pytest.approx(solver.cfl, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_flowing_region_independent_of_refinement():
+    """Velocity-defined width of the flowing zone at 0.47 m, 7 x 20 against 14 x 40 at t = 6 s:
+    equal within one coarse cell."""
+    widths = []
+    for n_r, n_z in ((7, 20), (14, 40)):
+        grid, model, solver, phi0 = scene_6_1(n_r, n_z)
+        res = run_discharge(solver, phi0, 6.0, 0.47, PHI_MAX, sample_every=1000,
+                            settling_speed=0.2)
+        widths.append(res["width_1e-3"][-1])
+        coarse = 0.325 / 7
+    assert abs(widths[0] - widths[1]) < coarse, widths
+
+
+@pytest.mark.slow
+def test_scene_6_1_full_discharge():
+    """Issue 3 item 6 on the paper's 14 x 40 mesh (about 3-4 min on one core)."""
+    grid, model, solver, phi0 = scene_6_1(14, 40)
+    t_model = model.discharge_end_time
+    res = run_discharge(solver, phi0, 1.1 * t_model, 0.47, PHI_MAX, sample_every=250,
+                        settling_speed=0.2)
+    t = res["t"]
+    reach = model.channel_reaches_surface_time
+    assert res["balance_error"] < 1e-10
+    remains = (t > reach) & (t < t_model - 5.0)
+    assert np.allclose(res["outlet_material_rate"][remains], Q, rtol=1e-2)
+    assert res["stagnant_ratio"][t > reach + 1.0].max() < 1e-3
+    model_w = model.level_width(0.47, t)
+    cmp_ = (t <= 160) & (t > reach) & np.isfinite(res["width_1e-3"]) & np.isfinite(model_w)
+    assert np.all(np.abs(res["width_1e-3"][cmp_] / model_w[cmp_] - 1) < 0.08)
