@@ -23,9 +23,15 @@ Checks (a failed check raises RunCheckError; the driver then writes no trajector
   deviation of a binned mean from the fitted line is at most LINEAR_TOLERANCE = 10 % of the fitted
   velocity difference across the core;
 * steady state: the shear rates fitted on the first and second halves of the sample agree within
-  STEADY_TOLERANCE = 10 % of their mean, the mean wall gap of the two halves within 1 % (the bed
-  neither dilates nor compacts any further), and the mean normal stress on the top wall is within
-  5 % of the confining pressure.
+  STEADY_TOLERANCE = 10 % of their mean ('shear' cell only), the mean wall gap of the two halves
+  within 1 % (the bed neither dilates nor compacts any further), and the mean normal stress on the
+  top wall is within 5 % of the confining pressure.
+
+In the variant cells the body force drives what they are built to measure, segregation: the
+composition across the gap keeps changing during the sample, and with it the local rheology and
+the core shear rate (measured, lytag_binary quick: 23 -> 17 1/s between halves in both variants).
+Their mechanical steady state (wall gap, wall stress) is checked; the core rates of the two
+halves are recorded (`shear_rate_halves_s`) for the consumer to see, not checked.
 
 Steady value. With rough walls that do not slip, the steady Couette profile runs linearly from
 +U at the bottom wall layer to -U at the top one, so the steady shear rate is 2U / h with h the
@@ -139,7 +145,7 @@ def check_run(m, n_expected, n_in_frames, z_all, pressure, cell_kind, z_limits):
         failures.append(f"core profile not linear: largest deviation {m['profile_max_deviation']:.1%} of the core "
                         f"velocity difference (allowed {LINEAR_TOLERANCE:.0%})")
     r1, r2 = m["shear_rate_halves_s"]
-    if not abs(r1 - r2) <= STEADY_TOLERANCE * 0.5 * abs(r1 + r2):
+    if cell_kind == "shear" and not abs(r1 - r2) <= STEADY_TOLERANCE * 0.5 * abs(r1 + r2):
         failures.append(f"not steady: shear rate {r1:.4g} 1/s in the first half of the sample, {r2:.4g} 1/s in "
                         f"the second (allowed difference {STEADY_TOLERANCE:.0%})")
     g1, g2 = m["gap_halves_m"]

@@ -97,21 +97,36 @@ class Cell:
 
 
 def _random_packing(diam, side, z_lo, z_hi, rng, max_tries=20000):
-    """Random sequential addition of spheres (given order) in [0,side)^2 x [z_lo, z_hi], periodic x, y."""
+    """Random sequential addition of spheres (given order) in [0,side)^2 x [z_lo, z_hi], periodic x, y.
+
+    A cell list of cells at least d_max wide (the largest contact distance) limits the overlap test
+    of a candidate to the grains in its own and the neighbouring cells."""
     pos = np.empty((len(diam), 3))
+    n_xy = max(1, int(side // diam.max()))
+    h_xy = side / n_xy
+    h_z = diam.max()
+    cells = {}
+
+    def key(p):
+        return int(p[0] // h_xy) % n_xy, int(p[1] // h_xy) % n_xy, int((p[2] - z_lo) // h_z)
+
     for k, d in enumerate(diam):
         r = 0.5 * d
         for _ in range(max_tries):
             p = np.array([rng.uniform(0, side), rng.uniform(0, side), rng.uniform(z_lo + r, z_hi - r)])
-            if k == 0:
-                break
-            delta = pos[:k] - p
-            delta[:, :2] -= side * np.round(delta[:, :2] / side)     # minimum image in x, y
-            if np.all(np.einsum("ij,ij->i", delta, delta) >= (0.5 * (diam[:k] + d)) ** 2):
-                break
+            cx, cy, cz = key(p)
+            near = {((cx + i) % n_xy, (cy + j) % n_xy, cz + l) for i in (-1, 0, 1) for j in (-1, 0, 1) for l in (-1, 0, 1)}
+            idx = [q for c in near for q in cells.get(c, ())]
+            if idx:
+                delta = pos[idx] - p
+                delta[:, :2] -= side * np.round(delta[:, :2] / side)     # minimum image in x, y
+                if np.any(np.einsum("ij,ij->i", delta, delta) < (0.5 * (diam[idx] + d)) ** 2):
+                    continue
+            pos[k] = p
+            cells.setdefault((cx, cy, cz), []).append(k)
+            break
         else:
             raise RuntimeError(f"random packing: no room for particle {k} (d = {d} m) after {max_tries} tries")
-        pos[k] = p
     return pos
 
 

@@ -1,7 +1,8 @@
 """The LIGGGHTS shear-cell deck: run schedule and rendering of dem/templates/shear_cell.in (SI units).
 
 Run schedule. The nominal shear rate is gamma_0 = 2 U / gap (wall speed U, target gap from the
-material file). The quick size uses a smaller gap and scales U with it, so gamma_0 (and the
+material file). The quick size has its own gap and count (quick_gap_m, quick_particle_count: the
+shipped files keep the gap and narrow the box) and U is scaled with its gap, so gamma_0 (and the
 inertial number) is the same in both sizes. Every phase is given in strain units of gamma_0:
 
 * compaction: the top wall, loaded with p A and damped so that its free-fall speed under that load
@@ -47,9 +48,12 @@ SIZES = {
         "shear": {"steady_strain": 5.0, "sample_strain": 8.0, "dump_strain": 0.002},
         "variant": {"steady_strain": 5.0, "sample_strain": 40.0, "dump_strain": 0.02},
     },
+    # quick: for tests of the machinery, not for coefficients (the short-time correlation is not
+    # resolved). In these narrow boxes the core rate of two 4-strain halves still differed by up
+    # to 14 % (polypropylene, lytag_ternary), so the sample is 12 strain units long.
     "quick": {
-        "shear": {"steady_strain": 3.0, "sample_strain": 3.0, "dump_strain": 0.0025},
-        "variant": {"steady_strain": 3.0, "sample_strain": 6.0, "dump_strain": 0.01},
+        "shear": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.01},
+        "variant": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.02},
     },
 }
 
@@ -87,6 +91,9 @@ def schedule(cell, conditions, size, cell_kind="shear"):
     s = SIZES[size]["shear" if cell_kind == "shear" else "variant"]
     dump_every = max(1, int(round(s["dump_strain"] / gamma / dt)))
     n_steady = int(np.ceil(s["steady_strain"] / gamma / dt))
+    # sampling starts on a multiple of the dump interval, so that dump and fix print (which both
+    # write on multiples of it) share their steps
+    n_steady += -(n_compact + n_steady) % dump_every
     n_sample = dump_every * int(np.ceil(s["sample_strain"] / gamma / dt / dump_every))
     return {"n_compact": n_compact, "n_steady": n_steady, "n_sample": n_sample, "dump_every": dump_every}
 

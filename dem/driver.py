@@ -87,14 +87,27 @@ def run_cell(material_path, out_path, size="default", cell_kind="shear", n_procs
         wall_time = time.perf_counter() - t0
         raw = dump.read_dump(workdir / DUMP_NAME)
         walls = dump.read_wall_file(workdir / WALL_NAME)
-        if not np.array_equal(walls["steps"], raw["steps"]):
-            raise analysis.RunCheckError("wall history and dump frames are at different steps")
+        raw, walls = _align(raw, walls)
         traj, summary = _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw, walls,
                                     screen_text, wall_time)
         write_trajectory(out_path, traj)
         return summary
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
+
+
+def _align(raw, walls):
+    """Keep the frames present in both the dump and the wall record. LIGGGHTS dumps the first step
+    of the sampling run, fix print starts one interval later, so the dump has one extra frame."""
+    common = np.intersect1d(raw["steps"], walls["steps"])
+    if len(common) < max(10, len(raw["steps"]) - 1):
+        raise analysis.RunCheckError(f"dump ({len(raw['steps'])} frames) and wall record ({len(walls['steps'])} "
+                                     f"rows) share only {len(common)} steps")
+    keep = np.isin(raw["steps"], common)
+    raw = {**raw, "steps": raw["steps"][keep], "position": raw["position"][keep], "velocity": raw["velocity"][keep]}
+    keep_w = np.isin(walls["steps"], common)
+    walls = {k: v[keep_w] for k, v in walls.items()}
+    return raw, walls
 
 
 def _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw, walls, screen_text, wall_time):

@@ -17,11 +17,11 @@ species:
   - {name: fine, diameter_m: 2.0e-3, weight_fraction: 0.5}
 conditions:
   pressure_Pa: 1000.0     # same flowing-zone stress as the paper's hoppers
-  wall_speed_m_s: 0.175   # nominal 2U/gap = 10 1/s; I ~ 0.06 for these denser grains
-  gap_m: 0.035            # ~9 coarse diameters
-  particle_count: 2500
-  quick_gap_m: 0.025
-  quick_particle_count: 500
+  wall_speed_m_s: 0.5     # nominal 2U/gap = 20 1/s; I ~ 0.1 for these denser grains
+  gap_m: 0.05             # ~12 coarse diameters
+  particle_count: 3000
+  quick_gap_m: 0.05        # quick size: the default gap in a narrower box (fewer grains)
+  quick_particle_count: 1200
   gravity_m_s2: 9.81
-  gradient_accel_m_s2: 1.9  # rho_b a gap / p ~ 0.1 with rho_b ~ 1500 kg/m3
+  gradient_accel_m_s2: 0.67  # rho_b a gap / p ~ 0.05 with rho_b ~ 1500 kg/m3; see lytag_binary.yaml
   seed: 10039

@@ -24,17 +24,21 @@ conditions:
   # rho_b g D / (4 mu_w K) (1 - exp(-4 mu_w K z / D)) ~ 1.6 kPa with rho_b ~ 500 kg/m3, mu_w K ~ 0.16,
   # z ~ 0.4 m; the flowing core is partly unloaded by arching, so 1 kPa.
   pressure_Pa: 1000.0
-  # Nominal shear rate 2U/gap = 10 1/s: inertial number I = gamma_dot d / sqrt(p / rho_s) ~ 0.03,
-  # the dense regime of the channel edge (Q = 2.8e-3 m3/s gives ~0.1-0.6 m/s across shear bands
-  # of ~10 d, i.e. 2-15 1/s). In the dense regime D, S scale with gamma_dot d^2, so the
+  # Nominal shear rate 2U/gap = 20 1/s: inertial number I = gamma_dot d / sqrt(p / rho_s) ~ 0.065,
+  # dense flow. The channel edges of the hopper shear at ~2-15 1/s (Q = 2.8e-3 m3/s gives
+  # ~0.1-0.6 m/s across shear bands of ~10 d), but at 10 1/s (I ~ 0.03) this cell is
+  # quasi-static: the shear band wanders and locks to a wall, the core rate changed by 30 %
+  # between the halves of an 8-strain sample (measured); at 20 1/s the core profile is linear
+  # within 1 % and steady within 6 %. In the dense regime D and S scale with gamma_dot d^2, so the
   # coefficients transfer to the scene's local shear rate by that scaling.
-  wall_speed_m_s: 0.225
-  gap_m: 0.045            # ~9 coarse diameters; core after excluding wall layers ~ 5 coarse d
+  wall_speed_m_s: 0.5
+  gap_m: 0.05             # ~10 coarse diameters; the analysed core (wall layers excluded) ~ 5
   particle_count: 2500
-  quick_gap_m: 0.04       # quick size: wall speed scaled to keep 2U/gap
-  quick_particle_count: 600
+  quick_gap_m: 0.05        # quick size: the default gap in a narrower box (fewer grains)
+  quick_particle_count: 1000
   gravity_m_s2: 9.81
   # 'shear_gradient' cell: uniform acceleration along +x; the shear-stress/pressure ratio then
-  # varies by rho_b a gap / p ~ 0.1 across the gap, so the shear rate varies across it.
-  gradient_accel_m_s2: 4.4
+  # varies by rho_b a gap / p ~ 0.05 across the gap, so the shear rate varies across it. With a
+  # span of 0.1 the low-stress side jammed (a plug moving with the bottom wall; measured, quick).
+  gradient_accel_m_s2: 2.0
   seed: 10007

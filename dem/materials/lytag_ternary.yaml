@@ -21,11 +21,11 @@ conditions:
   # 0.80 m hopper with a conical section: Janssen stress at mid-height ~ 2 kPa, arching in the
   # flowing core lowers it; 1 kPa as for the binary, so the two lytag cells are comparable.
   pressure_Pa: 1000.0
-  wall_speed_m_s: 0.4     # nominal 2U/gap = 10 1/s (I ~ 0.03), see lytag_binary.yaml
+  wall_speed_m_s: 0.8     # nominal 2U/gap = 20 1/s (I ~ 0.07), see lytag_binary.yaml
   gap_m: 0.08             # ~10 coarse diameters: the 7.8 mm class needs room beside the walls
   particle_count: 3500
-  quick_gap_m: 0.05
-  quick_particle_count: 700
+  quick_gap_m: 0.08        # quick size: the default gap in a narrower box (fewer grains)
+  quick_particle_count: 1300
   gravity_m_s2: 9.81
-  gradient_accel_m_s2: 2.5  # rho_b a gap / p ~ 0.1
+  gradient_accel_m_s2: 1.25  # rho_b a gap / p ~ 0.05; see lytag_binary.yaml
   seed: 10009

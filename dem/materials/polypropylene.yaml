@@ -17,11 +17,11 @@ conditions:
   # 0.65 m flat-bottomed hopper, 0.94 m fill: Janssen stress at mid-height ~ 1.7 kPa; flowing
   # core partly unloaded, so 1 kPa.
   pressure_Pa: 1000.0
-  wall_speed_m_s: 0.3     # nominal 2U/gap = 10 1/s, I ~ 0.05 (dense regime)
+  wall_speed_m_s: 0.6     # nominal 2U/gap = 20 1/s, I ~ 0.1 (dense regime); see lytag_binary.yaml
   gap_m: 0.06             # 12 diameters
   particle_count: 1500
-  quick_gap_m: 0.04
-  quick_particle_count: 400
+  quick_gap_m: 0.06        # quick size: the default gap in a narrower box (fewer grains)
+  quick_particle_count: 800
   gravity_m_s2: 9.81
-  gradient_accel_m_s2: 3.1  # rho_b a gap / p ~ 0.1
+  gradient_accel_m_s2: 1.55  # rho_b a gap / p ~ 0.05; see lytag_binary.yaml
   seed: 10037

@@ -1,0 +1,98 @@
+"""Benchmark of the DEM stage: wall time and particle-steps per second per material, serial and MPI.
+
+    .venv/bin/python benchmarks/dem_benchmark.py [--size quick|default] [--procs 1 2] [--materials ...]
+
+Runs the plain shear cell of each material through `dem.run_cell` once per process count and
+writes one row per run to results/benchmarks/dem.csv (appending rows of earlier sizes is avoided:
+the file is rewritten with this invocation's rows). Columns: material, size, MPI ranks, atoms
+(mobile + wall), steps, LIGGGHTS wall time (s), total wall time of run_cell (s, includes packing,
+dump parsing, checks and the HDF5 write), particle-steps per second (atoms * steps / LIGGGHTS wall
+time), the fitted shear rate and solid fraction (so a number is never separated from the run it
+came from), and the environment: LIGGGHTS and Open MPI versions, Python and numpy versions, CPU
+model, logical cores, 1-minute load average at the start of the run (the machine is shared),
+date, code version. The trajectories themselves go to a scratch directory and are deleted.
+"""
+
+import argparse
+import csv
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from dem import run_cell  # noqa: E402
+from dem.driver import _code_version  # noqa: E402
+
+MATERIALS = ["polypropylene", "lytag_binary", "lytag_ternary", "glass_beads"]
+OUT = REPO / "results" / "benchmarks" / "dem.csv"
+
+
+def _cpu_model():
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _mpi_version():
+    try:
+        out = subprocess.run(["mpirun", "--version"], capture_output=True, text=True, timeout=20).stdout
+        return out.splitlines()[0].strip() if out else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", default="quick", choices=["quick", "default"])
+    parser.add_argument("--procs", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--materials", nargs="+", default=MATERIALS)
+    parser.add_argument("--out", default=str(OUT))
+    args = parser.parse_args(argv)
+    env = {"python": platform.python_version(), "numpy": np.__version__, "mpi": _mpi_version(),
+           "cpu": _cpu_model(), "logical_cores": os.cpu_count(), "code_version": _code_version()}
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="dem_benchmark.") as scratch:
+        for material in args.materials:
+            for n_procs in args.procs:
+                load = os.getloadavg()[0]
+                t0 = time.perf_counter()
+                s = run_cell(REPO / "dem" / "materials" / f"{material}.yaml", Path(scratch) / f"{material}_{n_procs}.h5",
+                             size=args.size, cell_kind="shear", n_procs=n_procs)
+                total = time.perf_counter() - t0
+                from dem.trajectory import read_trajectory  # version string lives in the file
+                liggghts_version = read_trajectory(Path(scratch) / f"{material}_{n_procs}.h5",
+                                                   frames=slice(0, 1)).parameters["liggghts_version"]
+                (Path(scratch) / f"{material}_{n_procs}.h5").unlink()
+                row = {"material": material, "size": args.size, "mpi_ranks": n_procs, "atoms": s["n_atoms"],
+                       "mobile_particles": s["n_particles"], "steps": s["n_steps"], "frames": s["n_frames"],
+                       "liggghts_wall_s": round(s["liggghts_wall_time_s"], 2), "total_wall_s": round(total, 2),
+                       "particle_steps_per_s": round(s["particle_steps_per_s"]),
+                       "shear_rate_s": round(s["shear_rate_s"], 3), "solid_fraction": round(s["solid_fraction"], 4),
+                       "load_avg_1min_at_start": round(load, 2), "liggghts": liggghts_version,
+                       **env, "date_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+                print(", ".join(f"{k}={v}" for k, v in row.items() if k in (
+                    "material", "mpi_ranks", "liggghts_wall_s", "particle_steps_per_s")), flush=True)
+                rows.append(row)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
