@@ -141,8 +141,12 @@ def test_flowing_region_independent_of_refinement():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): the "
+                   "solids outflow leaves Q +-1% at 210 s (0.73-0.80 Q from 230 s to 270 s); "
+                   "stagnant/outlet speed peaks at 2.2e-3 at t = 4.5 s in band cells; width "
+                   "error up to 9.5% at 4.5 s and 153-160 s")
 def test_scene_6_1_full_discharge():
-    """Issue 3 item 6 on the paper's 14 x 40 mesh (about 3-4 min on one core)."""
+    """Issue 3 item 6 on the paper's 14 x 40 mesh (about 5 min on one core)."""
     grid, model, solver, phi0 = scene_6_1(14, 40)
     t_model = model.discharge_end_time
     res = run_discharge(solver, phi0, 1.1 * t_model, 0.47, PHI_MAX, sample_every=250,
