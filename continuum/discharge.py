@@ -21,7 +21,7 @@ import numpy as np
 
 from continuum.discharge_kernel import LIMITS, advance
 from continuum.fill import initial_composition
-from continuum.kinematic import build_material_tables, material_at
+from continuum.kinematic import SMALL_CELL, build_material_tables, material_at, virtual_sink_depth
 
 APEX_MOVE_PER_STEP = 0.25   # cells
 POSITIVITY_TOLERANCE = 1e-13  # relative to the largest cell volume: round-off, not a bound violation
@@ -60,6 +60,8 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
     max_step = tp["max_step_s"] if tp["max_step_s"] is not None else np.inf
     tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
     tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    ring_volume = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
+    channel_cell = grid.volume >= SMALL_CELL * ring_volume[None, :]
     d = np.asarray(case.params["mixture"]["diameters_m"], float)
     segregating = not coefficients.all_zero
 
@@ -82,9 +84,10 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
     for stop in stops:
         while True:
             (m, M, t, dt, n_rec, status, F_r, F_z, gamma, flowing) = advance(
-                m, M, t, dt, stop, tables.full, tables.apex_lo, tables.apex_hi, tables.table, tc,
+                m, M, t, dt, stop, tables.full, tables.apex_lo, tables.apex_hi, tables.table, tc, channel_cell,
                 grid.volume, grid.area_r, grid.area_z, grid.outlet_area, grid.r_faces, grid.z_faces,
-                grid.r_centers, grid.dr, grid.dz, case.B, case.flow_rate, model.end_vacated,
+                grid.r_centers, grid.dr, grid.dz, case.B,
+                virtual_sink_depth(case.hopper.outlet_radius, case.B), case.flow_rate, model.end_vacated,
                 model.vacated_table, model.apex_table, coefficients.diffusion,
                 coefficients.shear_segregation, coefficients.percolation, d, coefficients.scaled,
                 segregating, tp["cfl"], max_step, dt_apex, POSITIVITY_TOLERANCE,

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from continuum.advection import outflow_rate
-from continuum.kinematic import channel_fluxes, channel_top, material_at
+from continuum.kinematic import channel_fluxes, channel_top, material_at, source_weights
 from continuum.segregation import GAMMA_DOT_FLOOR, segregation_fluxes, strain_rate
 from continuum.transport import species_step
 
@@ -47,8 +47,8 @@ def segregation_step_bound(D, S, P, d, gamma_max, h, scaled, cfl):
 
 @njit(cache=True)
 def advance(m, M, t, dt, t_stop,
-            full, apex_lo, apex_hi, table, tc, volume, area_r, area_z, outlet_area,
-            r_faces, z_faces, r_centers, dr, dz, B,
+            full, apex_lo, apex_hi, table, tc, channel_cell, volume, area_r, area_z, outlet_area,
+            r_faces, z_faces, r_centers, dr, dz, B, z_virtual,
             flow_rate, end_vacated, vacated_table, apex_table,
             D, S, P, d, scaled, segregating, cfl, max_step, dt_apex, positivity_tol,
             rec_t, rec_out, rec_limit, n_rec):
@@ -88,13 +88,14 @@ def advance(m, M, t, dt, t_stop,
             S_total = 0.0
             for j in range(n_z):
                 for i in range(n_r):
-                    flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0
+                    flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
                     S_total += loss[j, i]
             for i in range(n_r):
                 if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
                     flowing[0, i] = True
             target = channel_top(M_new, full, flowing)
-            F_r, F_z = channel_fluxes(S_total, target, flowing, r_faces, z_faces, outlet_area, B)
+            weights = source_weights(target, flowing, volume)
+            F_r, F_z = channel_fluxes(S_total, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_virtual)
             out = outflow_rate(F_r, F_z)
             courant = 0.0
             for j in range(n_z):
@@ -119,7 +120,7 @@ def advance(m, M, t, dt, t_stop,
             else:
                 J_r = np.zeros((n_k, n_z, n_r + 1))
                 J_z = np.zeros((n_k, n_z + 1, n_r))
-            m_try, out_k = species_step(m, M, loss, F_r, F_z, J_r, J_z, target, dt)
+            m_try, out_k = species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt)
             bad = False
             for v in m_try.ravel():
                 if not (v >= -positivity_tol * vol_max):   # also catches NaN

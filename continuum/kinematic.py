@@ -14,17 +14,24 @@ step, a volume flux field on the grid that moves exactly the material the model 
    channel (paper Figs 1d-f, 2). That is fast compared with discharge (a grain slides down a
    0.3 m slope in a fraction of a second, discharge lasts minutes), so it is modelled as an
    instantaneous transfer: each cut cell's loss, with its composition, is delivered in the same
-   step to the top of the flowing channel on the axis (the highest full flowing axis cell).
+   step to the top of the flowing channel: the row of the highest full flowing axis cell, shared
+   among that row's flowing cells (contiguous from the axis) in proportion to their volume.
    When no such cell is left (the crater has reached the outlet), it leaves through the outlet.
 
 3. Channel. From there to the outlet the flow is the kinematic point-sink field restricted to the
    flowing zone (cells with t >= T_c): through each horizontal face z_j the whole flow S passes
    downward, shared among the flowing rings (contiguous from the axis) in proportion to the
-   point-sink profile, exp(-r_i^2/4Bz) - exp(-r_{i+1}^2/4Bz), which in an unbounded bed is exactly
-   the Nedderman-Tuzun solution u_r = -B du_z/dr. Through the outlet it is uniform over the open
-   area (material pulled out at a fixed velocity). The radial fluxes follow from each cell's
+   point-sink profile, exp(-r_i^2/4Bz') - exp(-r_{i+1}^2/4Bz'), which in an unbounded bed is
+   exactly the Nedderman-Tuzun solution u_r = -B du_z/dr. The sink is virtual, a height
+   z_v = r_out^2 / (4B) below the outlet plane (z' = z + z_v), so that the profile is as wide as
+   the orifice where it meets it instead of collapsing onto the axis: a point sink would send the
+   whole flow through the axis cell of the bottom row, at several times the outlet speed, which is
+   neither what a finite orifice does nor affordable for an explicit step. Through the outlet the
+   flow is uniform over the open area (material pulled out at a fixed velocity). The radial fluxes follow from each cell's
    volume balance, marching out from the axis, so the field is discretely divergence-free except
-   at the one source cell, and zero in stagnant cells and in air.
+   at the source row, and zero in stagnant cells and in air. Cut cells at the cone wall smaller
+   than SMALL_CELL of a full cell take no part in the channel (their material leaves only when
+   the crater uncovers it): such slivers would otherwise set the explicit step.
 
 Bulk density changes at the onset of flow are not modelled (phi stays at the fill value), as in the
 paper's volume balance. The result is a flux field F (m^3 of bulk material per s) on the faces,
@@ -38,8 +45,14 @@ from numba import njit
 
 from continuum.geometry import fill_outer_radius, quadrature_nodes
 
+SMALL_CELL = 0.25           # cut cells below this fraction of a full cell stay out of the channel
 CUT_SAMPLES = 33            # samples of M_cell(z_a) across the apex range that cuts a cell
 QUADRATURE_PER_CELL = 48    # Gauss intervals per cell height for those samples
+
+
+def virtual_sink_depth(outlet_radius, B):
+    """Depth (m) of the virtual point sink below the outlet plane: 4 B z_v = r_out^2."""
+    return outlet_radius**2 / (4.0 * B)
 
 
 @dataclass
@@ -106,9 +119,30 @@ def channel_top(M, full, flowing):
 
 
 @njit(cache=True)
-def channel_fluxes(S, target, flowing, r_faces, z_faces, outlet_area, B):
-    """Face volume fluxes (m^3/s) carrying a source S (m^3/s) at cell (target, 0) to the outlet
-    through the flowing cells. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r); F_z < 0 is downward."""
+def source_weights(target, flowing, volume):
+    """Share of the avalanche arriving in each ring of the target row (sums to one)."""
+    n_r = flowing.shape[1]
+    w = np.zeros(n_r)
+    if target < 0:
+        return w
+    total = 0.0
+    i = 0
+    while i < n_r and flowing[target, i]:
+        w[i] = volume[target, i]
+        total += w[i]
+        i += 1
+    if total == 0.0:
+        w[0] = 1.0
+        return w
+    return w / total
+
+
+@njit(cache=True)
+def channel_fluxes(S, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_virtual):
+    """Face volume fluxes (m^3/s) carrying a source S (m^3/s), spread over the rings of row
+    `target` by `weights`, to the outlet through the flowing cells, with the virtual sink
+    `z_virtual` (m) below the outlet plane. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r);
+    F_z < 0 is downward."""
     n_z, n_r = flowing.shape
     F_r = np.zeros((n_z, n_r + 1))
     F_z = np.zeros((n_z + 1, n_r))
@@ -121,7 +155,7 @@ def channel_fluxes(S, target, flowing, r_faces, z_faces, outlet_area, B):
     for i in range(n_r):
         down[0, i] = S * outlet_area[i] / total_out
     for j in range(1, target + 1):
-        z = z_faces[j]
+        z = z_faces[j] + z_virtual
         n_open = 0
         while n_open < n_r and flowing[j, n_open] and flowing[j - 1, n_open]:
             n_open += 1
@@ -141,11 +175,11 @@ def channel_fluxes(S, target, flowing, r_faces, z_faces, outlet_area, B):
     for j in range(target + 1):
         last = 0                    # outermost ring of the row that carries any flow
         for i in range(n_r):
-            if down[j, i] != 0.0 or down[j + 1, i] != 0.0:
+            if down[j, i] != 0.0 or down[j + 1, i] != 0.0 or (j == target and weights[i] > 0.0):
                 last = i
         acc = 0.0
         for i in range(last):       # F_r[j, last + 1:] stay zero: the row balances exactly there
-            source = S if (j == target and i == 0) else 0.0
+            source = S * weights[i] if j == target else 0.0
             acc += down[j + 1, i] - down[j, i] + source
             F_r[j, i + 1] = acc
     for j in range(n_z + 1):

@@ -21,7 +21,7 @@ from continuum.advection import composition_faces
 
 
 @njit(cache=True)
-def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, dt):
+def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
     """One explicit step. Returns (m_new, outlet (k,) m^3 of each species leaving in the step)."""
     n_k, n_z, n_r = m.shape
     c = np.zeros((n_k, n_z, n_r))
@@ -49,7 +49,8 @@ def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, dt):
         for i in range(n_r):
             outlet[k] -= dt * (F_z[0, i] * c_z[k, 0, i] + J_z[k, 0, i])
         if target >= 0:
-            m_new[k, target, 0] += arrivals[k]
+            for i in range(n_r):
+                m_new[k, target, i] += arrivals[k] * weights[i]
         else:
             outlet[k] += arrivals[k]
     return m_new, outlet

@@ -71,9 +71,9 @@ def test_no_new_extrema_under_pure_advection():
     for snap in res.snapshots.values():
         c = snap["composition"][0]
         assert np.nanmin(c) >= lo - 1e-12 and np.nanmax(c) <= hi + 1e-12
-    w = res.outlet_volume[:, 0] / res.outlet_volume.sum(axis=1)
     ok = res.outlet_volume.sum(axis=1) > 0
-    assert w[ok].min() >= lo - 1e-12 and w[ok].max() <= hi + 1e-12
+    w = res.outlet_volume[ok, 0] / res.outlet_volume[ok].sum(axis=1)
+    assert w.min() >= lo - 1e-12 and w.max() <= hi + 1e-12
 
 
 def test_zero_coefficients_uniform_fill_outlet_equals_fill():
