@@ -22,6 +22,46 @@ def _overrides(pairs):
     return out
 
 
+class ProgressBar:
+    """Progress of the time loop on stderr: a bar on a terminal, a line every 10% in a log."""
+
+    def __init__(self, label, width=40):
+        self.label, self.width, self.last = label, width, -1
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, t, end):
+        frac = min(t / end, 1.0)
+        if self.tty:
+            n = int(frac * self.width)
+            sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {100 * frac:5.1f}%  t = {t:8.2f} s")
+            if frac >= 1.0:
+                sys.stderr.write("\n")
+        elif int(10 * frac) > self.last:
+            self.last = int(10 * frac)
+            sys.stderr.write(f"{self.label}: {100 * frac:5.1f}%  t = {t:.2f} s\n")
+        sys.stderr.flush()
+
+
+def closing_summary(summary, out):
+    """The headline numbers a process engineer asks for, as text."""
+    lines = [f"scene {summary['scene']}: result {out}",
+             f"  discharge ends at            {summary['discharge_end_s']:.1f} s",
+             f"  channel reaches the surface  {summary['channel_reaches_surface_s']:.2f} s",
+             f"  retained volume              {summary['retained_volume_m3']:.4g} m3 "
+             f"({100 * summary['retained_fraction']:.1f}% of the fill)"]
+    if "retained_mass_kg" in summary:
+        lines.append(f"  retained mass                {summary['retained_mass_kg']:.3g} kg, discharged "
+                     f"{summary['discharged_mass_kg']:.3g} kg")
+        lines.append("  outlet composition (wt%) when this share of the discharged mass has left:")
+        for q, comp in summary["outlet_composition_at_discharged_mass_quartiles"].items():
+            lines.append(f"    {q:>4s}: " + ", ".join(f"{k} {100 * v:.1f}" for k, v in comp.items()))
+        cross = {k: v for k, v in summary["outlet_crossing_times_s"].items() if v}
+        lines.append("  outlet curves cross at       " + (", ".join(
+            f"{k} {', '.join(f'{t:.1f}' for t in v)} s" for k, v in cross.items()) or "no crossing"))
+    lines.append(f"  wall time                    {summary['wall_time_s']:.2f} s")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m continuum", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -32,6 +72,7 @@ def main(argv=None):
     run.add_argument("--summary", help="summary file (default: summary.json beside the result)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a case key, e.g. --set mesh.refinement=2")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
     check = sub.add_parser("check", help="validate a scene file")
     check.add_argument("case")
     check.add_argument("--set", action="append", metavar="KEY=VALUE")
@@ -49,9 +90,9 @@ def main(argv=None):
             from continuum.run import run_scene
             case = load_case(args.case, _overrides(args.set))   # fail fast, before any import cost
             out = args.out or f"results/continuum/{case.name}/{case.name}.h5"
-            summary = run_scene(args.case, out, args.summary, _overrides(args.set))
-            for key, value in summary.items():
-                print(f"{key:50s} {value}")
+            summary = run_scene(args.case, out, args.summary, _overrides(args.set),
+                                progress=None if args.quiet else ProgressBar(case.name))
+            print(closing_summary(summary, out))
             return 0
         if args.command == "figures":
             from continuum.figures import plot_scene

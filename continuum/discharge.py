@@ -24,6 +24,7 @@ from continuum.fill import initial_composition
 from continuum.kinematic import SMALL_CELL, build_material_tables, material_at, virtual_sink_depth
 
 APEX_MOVE_PER_STEP = 0.25   # cells
+PROGRESS_TICKS = 50
 POSITIVITY_TOLERANCE = 1e-13  # relative to the largest cell volume: round-off, not a bound violation
 
 
@@ -76,7 +77,9 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
     capacity = 4096
     rec_t, rec_out, rec_limit = np.empty(capacity), np.empty((capacity, n_k)), np.empty(capacity, np.int8)
     n_rec = 0
-    stops = sorted({float(x) for x in snapshot_times if 0.0 < x < end_time} | {end_time})
+    # the kernel returns at every snapshot time and at progress ticks (2% of the run)
+    ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist()) if progress else set()
+    stops = sorted({float(x) for x in snapshot_times if 0.0 < x < end_time} | {end_time} | ticks)
     snaps = {float(x): None for x in snapshot_times if x <= 0.0}
     for key in snaps:
         snaps[key] = _snapshot(m, M, flowing, F_r, F_z, gamma, grid)

@@ -1,0 +1,35 @@
+"""The continuum command line end to end on a paper scene: result files complete, self-describing,
+atomic; the closing summary printed."""
+
+import json
+import subprocess
+import sys
+
+import h5py
+import yaml
+
+from tests.conftest import REPO, scene_path
+
+
+def test_run_writes_complete_self_describing_results(tmp_path):
+    out = tmp_path / "flat_binary_6_2.h5"
+    proc = subprocess.run([sys.executable, "-m", "continuum", "run", str(scene_path("flat_binary_6_2")),
+                           "--out", str(out), "--quiet"], cwd=REPO, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "discharge ends at" in proc.stdout and "outlet composition" in proc.stdout
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("discharge_end_s", "channel_reaches_surface_s", "retained_mass_kg",
+                "outlet_crossing_times_s", "outlet_segregation_index", "coefficients"):
+        assert key in summary
+    assert summary["species_conservation_max_relative_error"] < 1e-10
+    assert not list(tmp_path.glob("*.partial"))
+    with h5py.File(out) as f:
+        params = yaml.safe_load(f["case"].attrs["parameters_yaml"])
+        assert params["name"] == "flat_binary_6_2" and params["mesh"]["n_r"] == 14
+        assert f.attrs["code_version"]
+        for name in ("stagnant/critical_time", "outlet/mass_flow", "outlet/weight_fraction",
+                     "grid/volume", "inventory/initial_mass"):
+            assert "unit" in f[name].attrs, name
+        assert len(f["snapshots"]) == 10
+        assert json.loads(f["solver"].attrs["statistics_json"])["steps"] > 0
+        assert json.loads(f["coefficients"].attrs["provenance_json"])["mode"] == "paper"
