@@ -34,6 +34,16 @@ def van_leer(num, den):
     return (r + abs(r)) / (1.0 + abs(r))
 
 
+@njit(cache=True, inline="always")
+def _limited_face(cu, cd, cuu, has_uu, out):
+    """Face values of all species between upwind cu and downwind cd with the shared limiter."""
+    psi = 2.0
+    for k in range(cu.shape[0]):
+        psi = min(psi, van_leer(cu[k] - cuu[k], cd[k] - cu[k]) if has_uu else 0.0)
+    for k in range(cu.shape[0]):
+        out[k] = cu[k] + 0.5 * psi * (cd[k] - cu[k])
+
+
 @njit(cache=True)
 def composition_faces(c, open_cell, F_r, F_z):
     """Face values of the fields c[k, j, i] (k: species) for the fluxes F_r (n_z, n_r+1) and
@@ -44,47 +54,21 @@ def composition_faces(c, open_cell, F_r, F_z):
     c_z = np.zeros((n_k, n_z + 1, n_r))
     for j in range(n_z):
         for i in range(1, n_r):
-            f = F_r[j, i]
-            if f == 0.0:
+            if F_r[j, i] == 0.0:
                 continue
-            if f > 0.0:
-                u, d, uu = i - 1, i, i - 2
-            else:
-                u, d, uu = i, i - 1, i + 1
+            u, d, uu = (i - 1, i, i - 2) if F_r[j, i] > 0.0 else (i, i - 1, i + 1)
             has_uu = 0 <= uu < n_r and open_cell[j, uu]
-            psi = 2.0
-            for k in range(n_k):
-                if has_uu:
-                    p = van_leer(c[k, j, u] - c[k, j, uu], c[k, j, d] - c[k, j, u])
-                else:
-                    p = 0.0
-                psi = min(psi, p)
-            for k in range(n_k):
-                c_r[k, j, i] = c[k, j, u] + 0.5 * psi * (c[k, j, d] - c[k, j, u])
+            _limited_face(c[:, j, u], c[:, j, d], c[:, j, uu if has_uu else u], has_uu, c_r[:, j, i])
     for j in range(n_z + 1):
         for i in range(n_r):
-            f = F_z[j, i]
-            if f == 0.0:
+            if F_z[j, i] == 0.0:
                 continue
             if j == 0 or j == n_z:       # outlet (or top): upwind from the inside cell
-                inside = 0 if j == 0 else n_z - 1
-                for k in range(n_k):
-                    c_z[k, j, i] = c[k, inside, i]
+                c_z[:, j, i] = c[:, 0 if j == 0 else n_z - 1, i]
                 continue
-            if f > 0.0:
-                u, d, uu = j - 1, j, j - 2
-            else:
-                u, d, uu = j, j - 1, j + 1
+            u, d, uu = (j - 1, j, j - 2) if F_z[j, i] > 0.0 else (j, j - 1, j + 1)
             has_uu = 0 <= uu < n_z and open_cell[uu, i]
-            psi = 2.0
-            for k in range(n_k):
-                if has_uu:
-                    p = van_leer(c[k, u, i] - c[k, uu, i], c[k, d, i] - c[k, u, i])
-                else:
-                    p = 0.0
-                psi = min(psi, p)
-            for k in range(n_k):
-                c_z[k, j, i] = c[k, u, i] + 0.5 * psi * (c[k, d, i] - c[k, u, i])
+            _limited_face(c[:, u, i], c[:, d, i], c[:, uu if has_uu else u, i], has_uu, c_z[:, j, i])
     return c_r, c_z
 
 
