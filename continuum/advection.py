@@ -48,7 +48,8 @@ def _limited_face(cu, cd, cuu, has_uu, out):
 def composition_faces(c, open_cell, F_r, F_z):
     """Face values of the fields c[k, j, i] (k: species) for the fluxes F_r (n_z, n_r+1) and
     F_z (n_z+1, n_r). Returns (c_r, c_z) of shapes (k, n_z, n_r+1) and (k, n_z+1, n_r).
-    Faces with F = 0 get zeros; the outlet face takes the upwind (cell) value."""
+    Faces with F = 0 get zeros. On the outlet (j = 0) and the top (j = n_z) the face value is the
+    inside cell's when the flow leaves the domain and zero when it enters (air carries no solids)."""
     n_k, n_z, n_r = c.shape
     c_r = np.zeros((n_k, n_z, n_r + 1))
     c_z = np.zeros((n_k, n_z + 1, n_r))
@@ -63,8 +64,10 @@ def composition_faces(c, open_cell, F_r, F_z):
         for i in range(n_r):
             if F_z[j, i] == 0.0:
                 continue
-            if j == 0 or j == n_z:       # outlet (or top): upwind from the inside cell
-                c_z[:, j, i] = c[:, 0 if j == 0 else n_z - 1, i]
+            if j == 0 or j == n_z:       # outlet or top: the inside value leaves, nothing enters
+                leaving = F_z[j, i] < 0.0 if j == 0 else F_z[j, i] > 0.0
+                if leaving:
+                    c_z[:, j, i] = c[:, 0 if j == 0 else n_z - 1, i]
                 continue
             u, d, uu = (j - 1, j, j - 2) if F_z[j, i] > 0.0 else (j, j - 1, j + 1)
             has_uu = 0 <= uu < n_z and open_cell[uu, i]

@@ -49,3 +49,15 @@ def test_shared_limiter_keeps_face_compositions_summing_to_one():
     assert np.allclose(c_r.sum(axis=0)[moving_r], 1.0, atol=1e-14)
     assert np.allclose(c_z.sum(axis=0)[moving_z], 1.0, atol=1e-14)
     assert c_r.min() >= 0 and c_z.min() >= 0
+
+
+def test_inflow_through_the_boundary_carries_nothing():
+    h = Hopper(0.3, 0.6, 0.0, 0.03, 0.3)
+    g = build_grid(h, FillSurface(0.6, 0.0, 0.3), 6, 10)
+    phi = np.full(g.shape, 0.5)
+    F_r = np.zeros((g.n_z, g.n_r + 1))
+    F_z = np.zeros((g.n_z + 1, g.n_r))
+    F_z[-1] = -1e-4          # air drawn in through the open top
+    F_z[0] = -1e-4           # and out of the outlet rings
+    q_r, q_z = composition_faces(phi[None], g.volume > 0, F_r, F_z)
+    assert np.all(q_z[0, -1] == 0.0) and np.all(q_z[0, 0] == 0.5)
