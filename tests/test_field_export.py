@@ -1,0 +1,141 @@
+"""ParaView output (continuum/field_export.py): the XDMF file beside a scene result, read back with
+VTK's XDMF reader (vtkXdmfReader, the reader ParaView uses for XDMF files), must give the mesh
+faces and, at every snapshot time, exactly the arrays stored in the HDF5 file.
+
+Results come from real scene runs (flat binary 6.2 with transport, consistency 6.1 without), so a
+change of the result layout in continuum/run.py shows up here."""
+
+import os
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import h5py
+import numpy as np
+import pytest
+from vtkmodules import vtkIOXdmf2 as vtk_xdmf
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkCommonExecutionModel import vtkStreamingDemandDrivenPipeline
+
+from continuum.field_export import FieldExportError, write_xdmf
+from continuum.run import run_scene
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def binary_result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("binary") / "flat_binary_6_2.h5"
+    run_scene(REPO / "cases/flat_binary_6_2.yaml", out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def single_result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("single") / "consistency_6_1.h5"
+    run_scene(REPO / "cases/consistency_6_1.yaml", out)
+    return out
+
+
+def read_vtk(xdmf_path):
+    """Open an XDMF file with VTK; returns (reader, time steps or None)."""
+    reader = vtk_xdmf.vtkXdmfReader()
+    reader.SetFileName(str(xdmf_path))
+    reader.UpdateInformation()
+    info = reader.GetOutputInformation(0)
+    key = vtkStreamingDemandDrivenPipeline.TIME_STEPS()
+    times = info.Get(key) if info.Has(key) else None
+    return reader, times
+
+
+def cell_arrays(grid):
+    data = grid.GetCellData()
+    return {data.GetArrayName(i): vtk_to_numpy(data.GetArray(i))
+            for i in range(data.GetNumberOfArrays())}
+
+
+def check_mesh(grid, h5):
+    r_faces, z_faces = h5["grid/r_faces"][()], h5["grid/z_faces"][()]
+    assert grid.GetClassName() == "vtkRectilinearGrid"
+    assert grid.GetDimensions() == (len(r_faces), len(z_faces), 1)
+    np.testing.assert_array_equal(vtk_to_numpy(grid.GetXCoordinates()), r_faces)
+    np.testing.assert_array_equal(vtk_to_numpy(grid.GetYCoordinates()), z_faces)
+
+
+def check_static(arrays, h5):
+    # VTK numbers cells with x (= r) fastest: the C-order ravel of the [z, r] arrays
+    np.testing.assert_array_equal(arrays["volume"], h5["grid/volume"][()].ravel())
+    np.testing.assert_array_equal(arrays["fill_fraction"], h5["grid/fill_fraction"][()].ravel())
+    np.testing.assert_array_equal(arrays["critical_time"], h5["stagnant/critical_time"][()].ravel())
+
+
+def test_snapshots_read_back_equal_hdf5(binary_result):
+    xdmf = write_xdmf(binary_result)
+    assert xdmf == binary_result.with_suffix(".xdmf")
+    reader, times = read_vtk(xdmf)
+    with h5py.File(binary_result, "r") as h5:
+        species = [s.decode() for s in h5["outlet"].attrs["species"]]
+        snaps = sorted(h5["snapshots"].values(), key=lambda g: g.attrs["time_s"])
+        assert len(snaps) > 1
+        np.testing.assert_array_equal(times, [g.attrs["time_s"] for g in snaps])
+        for group in snaps:
+            reader.UpdateTimeStep(float(group.attrs["time_s"]))
+            grid = reader.GetOutputDataObject(0)
+            check_mesh(grid, h5)
+            arrays = cell_arrays(grid)
+            assert set(arrays) == {"material_fraction", "flowing", "u_r", "u_z", "strain_rate",
+                                   "velocity", "volume", "fill_fraction", "critical_time",
+                                   *(f"composition_{name}" for name in species)}
+            for name in ("material_fraction", "flowing", "u_r", "u_z", "strain_rate"):
+                np.testing.assert_array_equal(arrays[name], group[name][()].ravel(), err_msg=name)
+            composition = group["composition"][()]
+            for k, name in enumerate(species):
+                np.testing.assert_array_equal(arrays[f"composition_{name}"], composition[k].ravel())
+            u_r, u_z = group["u_r"][()].ravel(), group["u_z"][()].ravel()
+            np.testing.assert_array_equal(arrays["velocity"],
+                                          np.column_stack([u_r, u_z, np.zeros_like(u_r)]))
+            check_static(arrays, h5)
+        # the species differ at the last snapshot, so a swapped slab would not pass
+        assert np.nanmax(np.abs(composition[0] - composition[1])) > 0.1
+
+
+def test_xdmf_references_hdf5_without_copy(binary_result, tmp_path):
+    xdmf = write_xdmf(binary_result, tmp_path / "views" / "scene.xdmf")
+    assert not list(xdmf.parent.glob("*.partial"))
+    root = ET.parse(xdmf).getroot()
+    items = [item for item in root.iter("DataItem") if item.get("Format") == "HDF"]
+    expected_ref = os.path.relpath(binary_result, xdmf.parent)
+    with h5py.File(binary_result, "r") as h5:
+        for item in items:
+            ref, path = item.text.strip().split(":")
+            assert ref == expected_ref
+            assert path in h5 and item.get("Dimensions") == " ".join(map(str, h5[path].shape))
+    # inline data is only the hyperslab selections (3 x 3 integers each)
+    inline = [item for item in root.iter("DataItem") if item.get("Format") == "XML"]
+    assert inline and all(item.get("Dimensions") == "3 3" for item in inline)
+    # and VTK finds the HDF5 file from the other folder
+    reader, times = read_vtk(xdmf)
+    reader.UpdateTimeStep(times[-1])
+    assert reader.GetOutputDataObject(0).GetNumberOfCells() > 0
+
+
+def test_scene_without_transport_has_static_fields(single_result):
+    xdmf = write_xdmf(single_result)
+    reader, times = read_vtk(xdmf)
+    assert times is None
+    reader.Update()
+    grid = reader.GetOutputDataObject(0)
+    with h5py.File(single_result, "r") as h5:
+        assert "snapshots" not in h5
+        check_mesh(grid, h5)
+        arrays = cell_arrays(grid)
+        assert set(arrays) == {"volume", "fill_fraction", "critical_time"}
+        check_static(arrays, h5)
+
+
+def test_not_a_result_file_is_refused(tmp_path):
+    bad = tmp_path / "other.h5"
+    with h5py.File(bad, "w") as f:
+        f["grid/r_faces"] = np.linspace(0.0, 1.0, 5)
+    with pytest.raises(FieldExportError, match="/grid/z_faces"):
+        write_xdmf(bad)
+    assert not list(tmp_path.glob("*.xdmf*"))
