@@ -96,6 +96,11 @@ SCHEMA = {
         "n_r": F("int", "-", REQUIRED, "Cells across the radius (paper's mesh, Table 1).", 2, 4000, "[]"),
         "n_z": F("int", "-", REQUIRED, "Cells over the height of the domain (to the heap apex).", 2, 8000, "[]"),
         "refinement": F("int", "-", 1, "Multiplies n_r and n_z (mesh studies).", 1, 64, "[]"),
+        "headroom_cells": F("int", "-", 0, "Rows of air above the top of the domain (the wall top "
+                            "or the heap apex), same dz, wall extended; multiplied by refinement. "
+                            "The momentum closure needs them so that material the flow lifts at "
+                            "the free surface stays inside (`momentum_closure.build_momentum_grid`).",
+                            0, 1000, "[]"),
     },
     "report": {
         "boundary_times_s": F("floats", "s", None, "Times at which the stagnant-zone boundary is written. "
@@ -123,6 +128,29 @@ SCHEMA = {
         "mu_max_Pa_s": F("float", "Pa s", 1e6, "Pseudo-viscosity of stagnant material (paper: 1e6).", 0.0, 1e15, "(]"),
         "lateral_pressure_ratio": F("float", "-", 0.4, "Janssen's K for the stress state at rest.", 0.0, 1.0, "(]"),
         "wall_friction_coefficient": F("float", "-", 0.3, "Wall friction mu_w for the stress state at rest.", 0.0, 2.0, "(]"),
+    },
+    "momentum": {
+        "gamma_reg_1_s": F("float", "s-1", 0.1, "Strain-rate regularisation of the Drucker-Prager "
+                           "pseudo-viscosity, mu_fl = p sin(phi_r) / (phi_max sqrt(gamma_dot^2 + "
+                           "gamma_reg^2)) (`continuum.viscosity`).", 0.0, 1e3, "(]"),
+        "mu_min_Pa_s": F("float", "Pa s", 1.0, "Floor of the flowing pseudo-viscosity (p -> 0 at the "
+                         "free surface).", 0.0, 1e15, "(]"),
+        "band_cells": F("int", "-", 1, "Width of the linear viscosity transition band on the "
+                        "stagnant side of the T_c boundary, cells.", 0, 100, "[]"),
+        "viscosity_interval": F("int", "-", 20, "Steps between viscosity updates (and matrix "
+                                "factorisations) of the lagged pseudo-viscosity.", 1, 100000, "[]"),
+        "viscosity_relaxation": F("float", "-", 0.3, "Weight w of the new Drucker-Prager value in "
+                                  "the geometric relaxation mu <- mu_old^(1-w) mu_new^w.", 0.0, 1.0, "(]"),
+        "settling_speed_m_s": F("float", "m s-1", 0.2, "Compaction of flowing material: solids fall "
+                                "into a partly filled flowing cell below at this hindered-settling "
+                                "speed (about sqrt(g d)); 0 turns it off (`momentum_closure`).",
+                                0.0, 100.0, "[]"),
+        "cone_lateral_pressure_ratio": F("float", "-", None, "Lateral pressure ratio of the cone's "
+                                         "slice balance in the stress state at rest (the initial "
+                                         "pressure). Default null: physics.lateral_pressure_ratio.",
+                                         0.0, 10.0, "(]", nullable=True),
+        "cfl": F("float", "-", None, "Transport Courant number of the momentum closure's step. "
+                 "Default null: time.cfl.", 0.0, 0.5, "(]", nullable=True),
     },
     "time": {
         "max_step_s": F("float", "s", None, "Largest time step. Default null: the paper's 1e-3 s with the "

@@ -1,0 +1,412 @@
+"""Scene-level momentum closure: the bulk-momentum flow (`continuum.momentum`) carrying the
+solids fraction and the species, with the same contract as the kinematic closure
+(`continuum.discharge.simulate_kinematic`):
+
+    grid = build_momentum_grid(case)                  # the case's mesh plus mesh.headroom_cells
+    run = simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times, progress)
+    run: DischargeResult(times, outlet_volume (n_steps, k), initial, final, snapshots, stats)
+
+State. phi (n_z, n_r), the solids volume fraction of the bulk (solids + air), and the species
+volumes m[k] (n_k, n_z, n_r), m^3 of bulk material of species k *at the fill packing* phi_fill
+(the units of `continuum.transport`: the solids volume of species k is phi_fill m[k]). Their
+sum is tied to phi, sum_k m[k] = phi V / phi_fill, and every term below keeps that identity
+(to round-off; its largest deviation is reported as `species_phi_mismatch`).
+
+One step t -> t + dt:
+1. momentum: face volume fluxes F (m^3/s, divergence-free in every cell, F_z[0] = -Q over the
+   outlet) from phi(t) (`MomentumSolver.step`);
+2. solids: phi <- phi - dt/V div(F phi_f), phi_f the bounded TVD (van Leer) face value of
+   `advection.composition_faces` (zero on inflow through the outlet or the open top: air
+   carries no solids);
+3. species: `transport.species_step` with the *material* fluxes Fm = F phi_f / phi_fill (the
+   same face phi as step 2, so sum_k of the species update is the phi update times V/phi_fill),
+   loss = 0, target = -1 (no avalanche: the momentum flow moves the surface itself), plus the
+   segregation fluxes J of `continuum.segregation` (paper eq 1) on faces between flowing cells
+   holding material, with the strain rate |gamma_dot| = sqrt(2 D':D') of the momentum solver's
+   own velocities (`momentum_kernels.strain_rate`, the field its viscosity law uses). The
+   fluxes are per unit of bulk material (the paper's eq 1 in a full cell); a face carries them
+   on its material part, times the smaller fill fraction M/V of its two cells, so that a
+   partly filled cell at the interface is not drained faster than it holds material;
+4. compaction (`settle_species`): in flowing cells solids fall into a partly filled cell below
+   at the hindered-settling rate v A phi_up (1 - phi_low / phi_fill) dt, carrying the upper
+   cell's composition; air is displaced upwards. See "Why compaction" below.
+Steps 2-4 are one numba kernel (`transport_step`). When a species volume would turn negative
+(the product of two limited face values, phi_f c_f, is not TVD for m[k] itself), the transport of
+that momentum step is repeated in 2, 4, ... equal sub-steps with the same divergence-free F.
+
+Time step: the largest of max_step 2^-n (n = 0, 1, ...) below the transport Courant bound
+(sum of outgoing F) dt / V <= cfl and the explicit segregation bound
+(`discharge_kernel.segregation_step_bound`); a power-of-two ladder so that dt changes, and
+with it the factorised matrix, only when a bound crosses a rung. The last step before a
+snapshot time or the end is shortened to land on it. max_step: time.max_step_s, default the
+paper's 1e-3 s.
+
+Outlet record: per step the bulk-material volume of each species leaving through the outlet
+(m^3), as `simulate_kinematic`. Material that reaches the open top of the domain and leaves
+(it should not, with enough headroom) is not outlet material; it is counted per species in
+stats["lost_through_top_m3"], so that initial = final + outlet + lost holds to round-off.
+
+Why compaction (a closure of ours, not the paper's): the one-fluid bulk advects phi with the
+bulk velocity and has no mechanism that refills a diluted cell; the channel, faster on the axis
+than at its edges, draws the material-air interface down the axis and numerical diffusion
+spreads it into a diluted column that would reach the outlet. The paper keeps the channel
+"maintained filled" (its Fig 2). The speed is `momentum.settling_speed_m_s` (0.2 m/s ~ sqrt(g d)).
+
+Headroom (`build_momentum_grid`): a flat fill reaching the top of the wall leaves the top row of
+the grid full; where the flow lifts the surface (the stagnant annulus creeps, the interface
+bulges at the channel edge) that material would leave through the open top. `mesh.headroom_cells`
+rows of air above the domain (same dz, wall extended) keep it inside.
+
+Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
+imbalance) or a species volume that stays negative after 64 transport sub-steps raises
+`SolverError` naming the time, the cell and the quantity; nothing is returned.
+"""
+
+import time
+
+import numpy as np
+from numba import njit
+
+from continuum.advection import composition_faces, flux_divergence
+from continuum.discharge import DischargeResult, SolverError, _snapshot
+from continuum.discharge_kernel import segregation_step_bound
+from continuum.fill import initial_composition
+from continuum.geometry import Hopper
+from continuum.grid import build_grid
+from continuum.momentum import MomentumDivergence, MomentumSolver
+from continuum.segregation import segregation_fluxes
+from continuum.stress_at_rest import StressAtRest
+from continuum.transport import species_step
+from continuum.viscosity import ViscosityParams
+
+DEFAULT_MAX_STEP = 1e-3          # s, the paper's largest step
+POSITIVITY_TOLERANCE = 1e-13     # relative to the largest cell volume: round-off
+MAX_SUBSTEP_HALVINGS = 6         # transport sub-steps up to 2^6 per momentum step
+PROGRESS_TICKS = 50
+LIMITS = ("courant", "segregation", "max_step", "end")
+
+
+# -- set-up ---------------------------------------------------------------------------------------
+def build_momentum_grid(case):
+    """AxiGrid of the case's mesh with mesh.headroom_cells (times refinement) rows of air above
+    the top of the domain: same dz, the cylinder wall extended upwards."""
+    n_r, n_z = case.mesh_shape
+    extra = case.params["mesh"]["headroom_cells"] * case.params["mesh"]["refinement"]
+    h = case.hopper
+    z_top = max(h.top, case.surface.apex_height)
+    if extra == 0:
+        return build_grid(h, case.surface, n_r, n_z)
+    dz = z_top / n_z
+    taller = Hopper(h.cylinder_radius, z_top + extra * dz - h.cone_height, h.cone_height,
+                    h.outlet_radius, h.cone_bottom_radius)
+    return build_grid(taller, case.surface, n_r, n_z + extra)
+
+
+def viscosity_params(case):
+    m, ph, mo = case.params["mixture"], case.params["physics"], case.params["momentum"]
+    return ViscosityParams(case.repose_angle, m["max_packing_fraction"], mu_max=ph["mu_max_Pa_s"],
+                           mu_min=mo["mu_min_Pa_s"], mu_air=m["air_viscosity_Pa_s"],
+                           gamma_reg=mo["gamma_reg_1_s"], band_cells=mo["band_cells"])
+
+
+def build_momentum_solver(case, grid, model):
+    """MomentumSolver of a scene: T_c of the stagnant-zone model at the cell centroids, the stress
+    at rest as the initial pressure, outlet at case.flow_rate."""
+    m, ph, mo, tp = (case.params[k] for k in ("mixture", "physics", "momentum", "time"))
+    rho_s = m["solid_density_kg_m3"]
+    rest = StressAtRest.build(case.hopper, case.surface, case.repose_angle,
+                              rho_s * case.fill_solids_fraction, K=ph["lateral_pressure_ratio"],
+                              wall_friction=ph["wall_friction_coefficient"],
+                              gravity=case.params["discharge"]["gravity_m_s2"],
+                              cone_K=mo["cone_lateral_pressure_ratio"])
+    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    max_step = tp["max_step_s"] if tp["max_step_s"] is not None else DEFAULT_MAX_STEP
+    cfl = mo["cfl"] if mo["cfl"] is not None else min(tp["cfl"], 0.5)
+    return MomentumSolver(grid, rho_s, viscosity_params(case), tc, case.flow_rate,
+                          air_density=m["air_density_kg_m3"],
+                          gravity=case.params["discharge"]["gravity_m_s2"], max_step=max_step,
+                          cfl=cfl, viscosity_interval=mo["viscosity_interval"],
+                          viscosity_relaxation=mo["viscosity_relaxation"],
+                          initial_pressure=rest.mean_stress_on(grid))
+
+
+# -- kernels --------------------------------------------------------------------------------------
+@njit(cache=True)
+def settle_species(m, phi, volume, area_z, flowing, packing, speed, dt):
+    """Compaction of flowing material with its species: solids fall from a flowing cell into the
+    cell below at speed * area * phi_up * (1 - phi_low / packing) (m^3/s of solids), limited by
+    the solids above and the room below (packing: the fill's solids fraction), carrying the
+    upper cell's composition. Conservative per species and bounded (0 <= phi <= packing).
+    Sweeps from the bottom up. Returns the solids volume moved (m^3)."""
+    n_k, n_z, n_r = m.shape
+    moved = 0.0
+    for j in range(1, n_z):
+        for i in range(n_r):
+            if not flowing[j, i] or area_z[j, i] <= 0.0:
+                continue
+            up, low = phi[j, i], phi[j - 1, i]
+            room = (packing - low) * volume[j - 1, i]
+            if up <= 0.0 or room <= 0.0:
+                continue
+            g = speed * area_z[j, i] * up * (1.0 - low / packing) * dt
+            g = min(g, up * volume[j, i], room)
+            total = 0.0
+            for k in range(n_k):
+                total += m[k, j, i]
+            if total <= 0.0:
+                continue
+            frac = min(g / packing / total, 1.0)     # share of the upper cell's material moved
+            for k in range(n_k):
+                x = m[k, j, i] * frac
+                m[k, j, i] -= x
+                m[k, j - 1, i] += x
+            phi[j, i] -= g / volume[j, i]
+            phi[j - 1, i] += g / volume[j - 1, i]
+            moved += g
+    return moved
+
+
+@njit(cache=True)
+def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, packing,
+                   gamma, flowing, D, S, P, d, scaled, segregating, settling_speed, dt):
+    """Steps 2-4 of the module docstring over dt. Returns (phi_new, m_new, outlet (k,) bulk
+    material m^3, top (k,) bulk material m^3 lost through the open top, solids out m^3)."""
+    n_k, n_z, n_r = m.shape
+    q_r, q_z = composition_faces(phi.reshape((1, n_z, n_r)), open_cell, F_r, F_z)
+    G_r = F_r * q_r[0]
+    G_z = F_z * q_z[0]
+    div = flux_divergence(G_r, G_z)
+    phi_new = np.zeros((n_z, n_r))
+    for j in range(n_z):
+        for i in range(n_r):
+            if volume[j, i] > 0.0:
+                phi_new[j, i] = phi[j, i] - dt * div[j, i] / volume[j, i]
+    solids_out = 0.0
+    for i in range(n_r):
+        solids_out -= dt * G_z[0, i]
+    Fm_r = G_r / packing
+    Fm_z = G_z / packing
+    M = np.zeros((n_z, n_r))
+    for k in range(n_k):
+        M += m[k]
+    top = np.zeros(n_k)
+    for i in range(n_r):
+        if Fm_z[n_z, i] > 0.0 and M[n_z - 1, i] > 0.0:
+            for k in range(n_k):
+                top[k] += dt * Fm_z[n_z, i] * m[k, n_z - 1, i] / M[n_z - 1, i]
+    if segregating:
+        c = np.zeros((n_k, n_z, n_r))
+        active = np.zeros((n_z, n_r), dtype=np.bool_)
+        for j in range(n_z):
+            for i in range(n_r):
+                if M[j, i] > 0.0:
+                    active[j, i] = flowing[j, i]
+                    for k in range(n_k):
+                        c[k, j, i] = m[k, j, i] / M[j, i]
+        J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
+        # the fluxes are per unit of bulk material: a face carries them on its material part,
+        # the smaller fill fraction M / V of its two cells (a partly filled cell at the
+        # interface would otherwise be drained faster than it holds material)
+        for j in range(n_z):
+            for i in range(1, n_r):
+                if active[j, i - 1] and active[j, i]:
+                    f = min(M[j, i - 1] / volume[j, i - 1], M[j, i] / volume[j, i], 1.0)
+                    for k in range(n_k):
+                        J_r[k, j, i] *= f
+        for j in range(1, n_z):
+            for i in range(n_r):
+                if active[j - 1, i] and active[j, i]:
+                    f = min(M[j - 1, i] / volume[j - 1, i], M[j, i] / volume[j, i], 1.0)
+                    for k in range(n_k):
+                        J_z[k, j, i] *= f
+    else:
+        J_r = np.zeros((n_k, n_z, n_r + 1))
+        J_z = np.zeros((n_k, n_z + 1, n_r))
+    m_new, outlet = species_step(m, M, np.zeros((n_z, n_r)), Fm_r, Fm_z, J_r, J_z, -1,
+                                 np.zeros(n_r), dt)
+    if settling_speed > 0.0:
+        settle_species(m_new, phi_new, volume, area_z, flowing, packing, settling_speed, dt)
+    return phi_new, m_new, outlet, top, solids_out
+
+
+@njit(cache=True)
+def species_phi_mismatch(m, phi, volume, packing):
+    """Largest |sum_k m[k] - phi V / packing| over cells, relative to the largest cell volume."""
+    n_k, n_z, n_r = m.shape
+    worst = 0.0
+    for j in range(n_z):
+        for i in range(n_r):
+            s = 0.0
+            for k in range(n_k):
+                s += m[k, j, i]
+            worst = max(worst, abs(s - phi[j, i] * volume[j, i] / packing))
+    return worst / volume.max()
+
+
+# -- the time loop --------------------------------------------------------------------------------
+def _ladder(max_step, bound):
+    """Largest max_step * 2^-n (n >= 0) not above `bound`."""
+    if bound >= max_step:
+        return max_step
+    n = int(np.ceil(np.log2(max_step / bound) - 1e-12))
+    return max_step * 2.0 ** (-n)
+
+
+def _coefficient_arrays(coefficients, n_k):
+    if coefficients is None:
+        z = np.zeros(n_k)
+        return z, z.copy(), z.copy(), False, False
+    return (np.asarray(coefficients.diffusion, float), np.asarray(coefficients.shear_segregation, float),
+            np.asarray(coefficients.percolation, float), bool(coefficients.scaled),
+            not coefficients.all_zero)
+
+
+def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=(), progress=None,
+                      solver=None):
+    """Run the discharge with the momentum closure to `end_time` (s). Returns a DischargeResult
+    (see the module docstring). `coefficients`: a `coefficients_source.Coefficients` or None
+    (no segregation); `solver`: a prepared MomentumSolver (default `build_momentum_solver`);
+    `progress(t, end_time)` is called at 2% ticks and at snapshot times."""
+    start = time.perf_counter()
+    if solver is None:
+        solver = build_momentum_solver(case, grid, model)
+    packing = case.fill_solids_fraction
+    settling = case.params["momentum"]["settling_speed_m_s"]
+    n_z, n_r = grid.shape
+    volume, open_cell = grid.volume, grid.volume > 0.0
+    phi = packing * grid.fill
+    m = initial_composition(case, grid) * (grid.fill * volume)[None]
+    initial = m.copy()
+    n_k = m.shape[0]
+    D, S, P, scaled, segregating = _coefficient_arrays(coefficients, n_k)
+    d = np.asarray(case.params["mixture"]["diameters_m"], float)
+    h = min(grid.dr, grid.dz)
+    vol_max = float(volume.max())
+
+    capacity = 1 << 14
+    rec_t, rec_out = np.empty(capacity), np.empty((capacity, n_k))
+    rec_dt, rec_limit = np.empty(capacity), np.empty(capacity, np.int8)
+    n_rec = 0
+    lost_top = np.zeros(n_k)
+    solids_out = 0.0
+    max_residual = max_imbalance = max_mismatch = 0.0
+    substep_steps = 0
+    snap_set = sorted({float(x) for x in snapshot_times})
+    ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist()) if progress else set()
+    stops = sorted({x for x in snap_set if 0.0 < x < end_time} | {float(end_time)} | ticks)
+    snaps = {}
+    zero_F = (np.zeros((n_z, n_r + 1)), np.zeros((n_z + 1, n_r)))
+    for x in snap_set:
+        if x <= 0.0:
+            snaps[x] = _momentum_snapshot(m, np.zeros(grid.shape, bool), *zero_F,
+                                          np.zeros(grid.shape), solver.p, np.full(grid.shape, np.nan),
+                                          grid)
+    t = 0.0
+    gamma = np.zeros(grid.shape)
+    flowing = np.zeros(grid.shape, dtype=bool)
+    max_step = solver.max_step
+    for stop in stops:
+        while t < stop * (1.0 - 1e-12):
+            # step size: power-of-two ladder below the Courant and segregation bounds
+            bound, limit = solver.max_time_step(), 0
+            if bound >= max_step:
+                bound, limit = max_step, 2
+            if segregating:
+                gmax = max(float(gamma[flowing].max()) if flowing.any() else 0.0, 1.0)
+                sb = segregation_step_bound(D, S, P, d, gmax, h, scaled, 0.4)
+                if sb < bound:
+                    bound, limit = sb, 1
+            dt = _ladder(max_step, bound)
+            if stop - t <= dt * (1.0 + 1e-9):
+                dt, limit = stop - t, 3
+            try:
+                F_r, F_z, u_r, u_z, p, mu_b, st = solver.step(phi, t, dt)
+            except MomentumDivergence as err:
+                raise SolverError(str(err)) from err
+            flowing = st["flowing"]
+            gamma = solver.gamma_dot
+            max_residual = max(max_residual, st["linear_residual"])
+            max_imbalance = max(max_imbalance, st["flux_imbalance"])
+            phi, m, out_k, top_k, s_out, n_sub = _transport(
+                phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
+                segregating, settling, dt, vol_max, t)
+            substep_steps += n_sub > 1
+            t += dt
+            lost_top += top_k
+            solids_out += s_out
+            if n_rec >= rec_t.shape[0]:
+                rec_t = np.concatenate([rec_t, np.empty(capacity)])
+                rec_dt = np.concatenate([rec_dt, np.empty(capacity)])
+                rec_out = np.concatenate([rec_out, np.empty((capacity, n_k))])
+                rec_limit = np.concatenate([rec_limit, np.empty(capacity, np.int8)])
+                capacity *= 2
+            rec_t[n_rec], rec_dt[n_rec], rec_out[n_rec], rec_limit[n_rec] = t, dt, out_k, limit
+            n_rec += 1
+        max_mismatch = max(max_mismatch, species_phi_mismatch(m, phi, volume, packing))
+        if stop in snap_set:
+            snaps[stop] = _momentum_snapshot(m, flowing, solver.F_r, solver.F_z, gamma, solver.p,
+                                             solver.mu_b, grid)
+        if progress is not None:
+            progress(t, end_time)
+    times, outlet, steps = rec_t[:n_rec].copy(), rec_out[:n_rec].copy(), rec_dt[:n_rec]
+    codes = rec_limit[:n_rec]
+    final_solids = float(np.sum(phi * volume))
+    initial_solids = float(np.sum(packing * grid.fill * volume))
+    stats = {
+        "closure": "momentum", "steps": int(n_rec), "factorisations": int(solver.n_factorisations),
+        "wall_time_s": time.perf_counter() - start,
+        "max_step_s": float(steps.max()) if n_rec else 0.0,
+        "min_step_s": float(steps.min()) if n_rec else 0.0,
+        "median_step_s": float(np.median(steps)) if n_rec else 0.0,
+        "step_limited_by": {name: int(np.sum(codes == c)) for c, name in enumerate(LIMITS)},
+        "cfl": solver.cfl, "max_linear_residual": max_residual,
+        "max_flux_imbalance": max_imbalance, "species_phi_mismatch": max_mismatch,
+        "steps_with_transport_substeps": int(substep_steps),
+        "lost_through_top_m3": lost_top.tolist(),
+        "solids_balance_rel_error": (abs(final_solids + solids_out + packing * lost_top.sum()
+                                         - initial_solids) / initial_solids
+                                     if initial_solids > 0 else 0.0),
+        "flow_rate_m3_s": solver.flow_rate, "outlet_speed_m_s": solver.outlet_speed,
+        "settling_speed_m_s": settling, "segregation_kernels_run": bool(segregating),
+        "viscosity_interval": solver.viscosity_interval,
+        "viscosity_relaxation": solver.viscosity_relaxation,
+    }
+    return DischargeResult(times, outlet, initial, m, snaps, stats)
+
+
+def _transport(phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
+               segregating, settling, dt, vol_max, t):
+    """transport_step over dt, in 2^n equal sub-steps (same F) when a species would go negative."""
+    tol = -POSITIVITY_TOLERANCE * vol_max
+    for halvings in range(MAX_SUBSTEP_HALVINGS + 1):
+        n_sub = 1 << halvings
+        h = dt / n_sub
+        ph, mm = phi, m
+        out = np.zeros(m.shape[0])
+        top = np.zeros(m.shape[0])
+        s_out = 0.0
+        ok = True
+        for _ in range(n_sub):
+            ph, mm, o, tp_, so = transport_step(ph, mm, F_r, F_z, grid.volume, open_cell,
+                                                grid.area_r, grid.area_z, grid.dr, grid.dz,
+                                                packing, gamma, flowing, D, S, P, d, scaled,
+                                                segregating, settling, h)
+            out += o
+            top += tp_
+            s_out += so
+            if mm.min() < tol or not np.isfinite(mm).all():
+                ok = False
+                break
+        if ok:
+            return ph, mm, out, top, s_out, n_sub
+    k, j, i = np.unravel_index(int(np.argmin(np.where(np.isfinite(mm), mm, -np.inf))), mm.shape)
+    raise SolverError(f"t = {t + dt:.6g} s: species {k} volume {mm[k, j, i]:.3g} m^3 negative in "
+                      f"cell (j={j}, i={i}) after {1 << MAX_SUBSTEP_HALVINGS} transport sub-steps")
+
+
+def _momentum_snapshot(m, flowing, F_r, F_z, gamma, p, mu_b, grid):
+    M = m.sum(axis=0)
+    snap = _snapshot(m, M, flowing, F_r, F_z, gamma, grid)
+    snap["p"] = np.array(p, dtype=float)
+    snap["mu"] = np.array(mu_b, dtype=float) if mu_b is not None else np.full(grid.shape, np.nan)
+    return snap
