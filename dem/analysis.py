@@ -22,16 +22,20 @@ Checks (a failed check raises RunCheckError; the driver then writes no trajector
 * linear core profile ('shear' cell only; the variants are non-linear by design): the largest
   deviation of a binned mean from the fitted line is at most LINEAR_TOLERANCE = 10 % of the fitted
   velocity difference across the core;
-* steady state: the shear rates fitted on the first and second halves of the sample agree within
-  STEADY_TOLERANCE = 10 % of their mean ('shear' cell only), the mean wall gap of the two halves
-  within 1 % (the bed neither dilates nor compacts any further), and the mean normal stress on the
-  top wall is within 5 % of the confining pressure.
+* steady state ('shear' cell): the shear rates fitted on the first and second halves of the
+  sample agree within STEADY_TOLERANCE = 10 % of their mean, and the mean wall gap of the two
+  halves within 1 % (the bed neither dilates nor compacts any further);
+* mechanical equilibrium (every cell): the mean normal stress on the top wall is within 5 % of the
+  confining pressure.
 
-In the variant cells the body force drives what they are built to measure, segregation: the
-composition across the gap keeps changing during the sample, and with it the local rheology and
-the core shear rate (measured, lytag_binary quick: 23 -> 17 1/s between halves in both variants).
-Their mechanical steady state (wall gap, wall stress) is checked; the core rates of the two
-halves are recorded (`shear_rate_halves_s`) for the consumer to see, not checked.
+The variant cells are not steady by design. The body force drives what they are built to measure,
+segregation, so the composition across the gap keeps changing; and the side where the stress
+ratio tau/p is lowest (the bottom: the low-stress side of the gradient cell, the most loaded side
+of the gravity cell) creeps near the jamming point and slowly densifies into a plug riding with
+the bottom wall. Measured (lytag_binary, quick, 12 strain units): core rate 20 -> 14 1/s between
+the halves of the sample, wall gap -1.0 to -1.4 %. Their halves are recorded
+(`shear_rate_halves_s`, `gap_halves_m`) for the consumer to judge, not checked; drift should be
+measured where the recorded profile shows shear.
 
 Steady value. With rough walls that do not slip, the steady Couette profile runs linearly from
 +U at the bottom wall layer to -U at the top one, so the steady shear rate is 2U / h with h the
@@ -149,7 +153,7 @@ def check_run(m, n_expected, n_in_frames, z_all, pressure, cell_kind, z_limits):
         failures.append(f"not steady: shear rate {r1:.4g} 1/s in the first half of the sample, {r2:.4g} 1/s in "
                         f"the second (allowed difference {STEADY_TOLERANCE:.0%})")
     g1, g2 = m["gap_halves_m"]
-    if not abs(g1 - g2) <= GAP_TOLERANCE * 0.5 * (g1 + g2):
+    if cell_kind == "shear" and not abs(g1 - g2) <= GAP_TOLERANCE * 0.5 * (g1 + g2):
         failures.append(f"not steady: wall gap {g1:.5g} m then {g2:.5g} m (allowed change {GAP_TOLERANCE:.0%})")
     if not abs(m["wall_stress_Pa"] - pressure) <= STRESS_TOLERANCE * pressure:
         failures.append(f"top-wall normal stress {m['wall_stress_Pa']:.4g} Pa, confining pressure {pressure:.4g} Pa "

@@ -38,14 +38,16 @@ COMPACT_RELAX_S = 0.02   # s of rest after the wall has reached the bed
 THERMO_LINES = 40        # thermo output lines per run phase, roughly
 
 # Run lengths in strain units of the nominal shear rate 2U/gap. The velocity autocorrelation of
-# these cells decays (1/e) in ~0.03 strain units (measured: ~3 ms at 10 1/s, lytag_binary), so the
-# plain cell is dumped every 0.002 (0.2 ms at 10 1/s, ~1/13 of the decay time) for Green-Kubo
-# integrals. The variant cells serve direct drift measurements (mean displacement of each species
-# over many strain units), which need long runs but not the short-time correlation: they are
-# dumped 10x less often and run 5x longer.
+# the core grains decays to 1/e in 0.038-0.046 strain units for lytag_binary and 0.072-0.077 for
+# polypropylene (measured on the default cells at 20 1/s, y and z components, dumped every 0.002),
+# so the plain cell is dumped every 0.003: 1/13 to 1/25 of the decay time, for Green-Kubo
+# integrals. 12 strain units of sample: with 8, lytag_ternary's core rate still differed by 11 %
+# between the halves. The variant cells serve direct drift measurements (mean displacement of each
+# species over many strain units), which need long runs but not the short-time correlation: they
+# are dumped every 0.02 and sampled for 40 strain units.
 SIZES = {
     "default": {
-        "shear": {"steady_strain": 5.0, "sample_strain": 8.0, "dump_strain": 0.002},
+        "shear": {"steady_strain": 5.0, "sample_strain": 12.0, "dump_strain": 0.003},
         "variant": {"steady_strain": 5.0, "sample_strain": 40.0, "dump_strain": 0.02},
     },
     # quick: for tests of the machinery, not for coefficients (the short-time correlation is not

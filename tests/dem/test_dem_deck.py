@@ -98,8 +98,8 @@ def test_schedule_in_strain_units():
     cell = cellmod.build_cell(material, 200, 0.04, 10007)
     steps = deck.schedule(cell, cond, "default")
     strain_per_step = cond["nominal_shear_rate_s"] * cell.timestep
-    # the dump interval is 0.002 strain units rounded to whole steps
-    assert abs(steps["dump_every"] * strain_per_step - 0.002) <= 0.5 * strain_per_step
+    # the dump interval is 0.003 strain units rounded to whole steps
+    assert abs(steps["dump_every"] * strain_per_step - 0.003) <= 0.5 * strain_per_step
     assert steps["n_sample"] % steps["dump_every"] == 0
 
 
