@@ -317,8 +317,11 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                 if sb < bound:
                     bound, limit = sb, 1
             dt = _ladder(max_step, bound)
-            if stop - t <= dt * (1.0 + 1e-9):
-                dt, limit = stop - t, 3
+            land = stop - t <= dt * (1.0 + 1e-9)
+            if land:
+                limit = 3
+                if abs(stop - t - dt) > 1e-9 * dt:     # else: keep dt (same matrix), snap t
+                    dt = stop - t
             try:
                 F_r, F_z, u_r, u_z, p, mu_b, st = solver.step(phi, t, dt)
             except MomentumDivergence as err:
@@ -331,7 +334,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                 phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
                 segregating, settling, dt, vol_max, t)
             substep_steps += n_sub > 1
-            t += dt
+            t = stop if land else t + dt
             lost_top += top_k
             solids_out += s_out
             if n_rec >= rec_t.shape[0]:

@@ -1,0 +1,136 @@
+"""Scene-level momentum closure (`continuum.momentum_closure`) on small meshes: species
+conservation with segregation, passive transport of a uniform fill, the outlet material rate,
+the headroom grid, compaction with species, snapshots and failure reporting."""
+
+import numpy as np
+import pytest
+
+from continuum.case import load_case
+from continuum.coefficients_source import scene_coefficients
+from continuum.discharge import SolverError
+from continuum.grid import build_grid
+from continuum.momentum_closure import (build_momentum_grid, build_momentum_solver,
+                                        settle_species, simulate_momentum)
+from continuum.run import build_model
+
+CASES = "cases"
+
+
+def small_case(name, n_r=7, n_z=10, headroom=2, **overrides):
+    ov = {"mesh.n_r": n_r, "mesh.n_z": n_z, "mesh.headroom_cells": headroom,
+          "physics.flow_closure": "momentum"}
+    ov.update(overrides)
+    return load_case(f"{CASES}/{name}.yaml", ov)
+
+
+def run(case, t_end, snapshots=(), coefficients="auto"):
+    grid = build_momentum_grid(case)
+    model = build_model(case)
+    if coefficients == "auto":
+        coefficients = scene_coefficients(case) if len(case.species) > 1 else None
+    return grid, simulate_momentum(case, grid, model, coefficients, t_end, snapshots)
+
+
+def balance(res):
+    initial = res.initial.sum(axis=(1, 2))
+    final = res.final.sum(axis=(1, 2))
+    out = res.outlet_volume.sum(axis=0)
+    lost = np.asarray(res.stats["lost_through_top_m3"])
+    return initial, final, out, lost
+
+
+def test_species_conserved_with_segregation():
+    """Scene 6.2's segregated compartment fill with the paper's coefficients, 1 s."""
+    case = small_case("flat_binary_6_2")
+    grid, res = run(case, 1.0)
+    assert res.stats["segregation_kernels_run"]
+    initial, final, out, lost = balance(res)
+    assert np.all(np.abs(initial - final - out - lost) / initial < 1e-10)
+    assert np.all(out > 0.0)
+    assert res.final.min() >= -1e-13 * grid.volume.max()
+    # the species stay tied to the solids fraction
+    assert res.stats["species_phi_mismatch"] < 1e-12
+    assert res.stats["solids_balance_rel_error"] < 1e-12
+    # segregation moved the species relative to passive transport
+    _, passive = run(case, 1.0, coefficients=None)
+    assert np.abs(res.final - passive.final).max() > 1e-9
+
+
+def test_uniform_fill_without_segregation_leaves_with_fill_composition():
+    case = small_case("flat_binary_6_2", **{"fill.composition": "uniform",
+                                            "physics.diffusion_m2_s": [0.0, 0.0],
+                                            "physics.shear_segregation_m2_s": [0.0, 0.0],
+                                            "physics.percolation_m2_s": [0.0, 0.0]})
+    _, res = run(case, 2.0)
+    assert not res.stats["segregation_kernels_run"]
+    w = res.outlet_volume / res.outlet_volume.sum(axis=1, keepdims=True)
+    assert np.allclose(w, case.weight_fractions[None], atol=1e-8, rtol=0)
+    c = res.final / np.where(res.final.sum(0) > 0, res.final.sum(0), 1.0)[None]
+    has = res.final.sum(0) > 1e-12 * res.final.sum(0).max()
+    assert np.allclose(c[:, has], case.weight_fractions[:, None], atol=1e-8, rtol=0)
+
+
+def test_outlet_material_rate_is_q_early():
+    """Scene 6.1 (single species) on 7 x 20 (+2 air rows), the first 3 s: the bulk-material
+    outflow of every step equals Q within 1%."""
+    case = small_case("consistency_6_1", n_z=20)
+    _, res = run(case, 3.0, snapshots=(0.0, 1.5, 3.0))
+    dt = np.diff(np.concatenate([[0.0], res.times]))
+    rate = res.outlet_volume.sum(axis=1) / dt
+    assert np.allclose(rate, case.flow_rate, rtol=1e-2)
+    assert res.times[-1] == pytest.approx(3.0, abs=1e-12)
+    assert res.stats["max_step_s"] <= 1e-3 * (1 + 1e-12)
+    assert res.stats["steps"] == len(res.times)
+    initial, final, out, lost = balance(res)
+    assert abs(initial - final - out - lost)[0] / initial[0] < 1e-10
+    # snapshots: the kinematic closure's keys plus pressure and viscosity, at the asked times
+    assert sorted(res.snapshots) == [0.0, 1.5, 3.0]
+    snap = res.snapshots[1.5]
+    for key in ("composition", "material_fraction", "flowing", "u_r", "u_z", "strain_rate",
+                "p", "mu"):
+        assert key in snap, key
+    assert snap["flowing"].any() and np.isfinite(snap["p"]).all() and np.isfinite(snap["mu"]).all()
+    assert snap["u_z"][0, 0] < 0.0
+
+
+def test_headroom_grid_adds_air_rows():
+    case = small_case("consistency_6_1", n_z=20, headroom=3)
+    plain = build_grid(case.hopper, case.surface, 7, 20)
+    tall = build_momentum_grid(case)
+    assert tall.shape == (23, 7)
+    assert tall.dz == pytest.approx(plain.dz, rel=1e-12)
+    assert np.allclose(tall.volume[:20], plain.volume, rtol=1e-12)
+    assert np.allclose(tall.fill[:20], plain.fill) and np.all(tall.fill[20:] == 0.0)
+    assert np.all(tall.volume[20:] > 0.0)
+    none = build_momentum_grid(small_case("consistency_6_1", n_z=20, headroom=0))
+    assert none.shape == (20, 7)
+
+
+def test_settle_species_conserves_each_species_and_is_bounded():
+    rng = np.random.default_rng(3)
+    case = small_case("consistency_6_1", n_z=20)
+    grid = build_momentum_grid(case)
+    packing = 0.66
+    phi = rng.uniform(0.0, packing, grid.shape)
+    c = rng.uniform(0.0, 1.0, (3,) + grid.shape)
+    c /= c.sum(axis=0)
+    m = c * phi * grid.volume / packing
+    before = m.sum(axis=(1, 2))
+    flowing = np.ones(grid.shape, dtype=bool)
+    for _ in range(500):
+        settle_species(m, phi, grid.volume, grid.area_z, flowing, packing, 0.2, 1e-2)
+    assert np.allclose(m.sum(axis=(1, 2)), before, rtol=1e-13)
+    assert m.min() >= 0.0 and phi.min() >= 0.0 and phi.max() <= packing * (1 + 1e-12)
+    assert np.allclose(m.sum(axis=0), phi * grid.volume / packing, rtol=0,
+                       atol=1e-13 * grid.volume.max())
+    assert np.all(phi[0] > 0.98 * packing)
+
+
+def test_divergence_raises_solver_error_naming_time_and_cell():
+    case = small_case("consistency_6_1", n_z=20)
+    grid = build_momentum_grid(case)
+    model = build_model(case)
+    solver = build_momentum_solver(case, grid, model)
+    solver.u_z[5, 1] = np.nan
+    with pytest.raises(SolverError, match=r"t = 0.001 s: u_[rz] is not finite at \(j=\d+, i=\d+\)"):
+        simulate_momentum(case, grid, model, None, 0.01, solver=solver)
