@@ -1,0 +1,9 @@
+# Local profile: one machine, every core.  snakemake --profile profiles/local all
+# Each key is a snakemake command-line option (see profiles/README.md).
+cores: all               # DEM jobs ask for 2 threads = 2 MPI ranks; the others for 1
+keep-going: false        # stop scheduling new jobs at the first failure
+printshellcmds: true     # show the stage command of every job
+rerun-incomplete: true   # a job interrupted last time (its output marked incomplete) runs again
+rerun-triggers: [mtime, params, input, software-env, code]
+show-failed-logs: true   # print the log of a failed job
+latency-wait: 5          # s; outputs are on the local disk

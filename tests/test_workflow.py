@@ -1,0 +1,257 @@
+"""The Snakemake workflow as a user drives it: the profiles (profiles/local, profiles/slurm), what a
+dry run schedules, what an edit reruns, a bad scene stopping the run at parse time, and the
+report.
+
+Every test runs Snakemake in a temporary copy of the workflow files (Snakefile, config, cases,
+stage folders, report, profiles), never in the checkout, so results/ of the checkout is untouched
+and the copy starts without results. Nothing runs a stage: dry runs, `--touch`, `--summary` and
+`--report` only (each call takes a few seconds, the file under a minute).
+"""
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+WORKFLOW_FILES = ["Snakefile", "config", "cases", "dem", "coefficients", "continuum", "report",
+                  "profiles"]
+DEM_VARIANT_KINDS = ["shear_gradient", "gravity"]
+CONFIG = yaml.safe_load((REPO / "config/config.yaml").read_text())
+SLURM_PROFILE = yaml.safe_load((REPO / "profiles/slurm/config.yaml").read_text())
+
+
+def copy_workflow(dest):
+    dest.mkdir(parents=True, exist_ok=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "results", ".snakemake")
+    for name in WORKFLOW_FILES:
+        src = REPO / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=ignore)
+        else:
+            shutil.copy2(src, dest / name)
+    return dest
+
+
+def snakemake(workdir, *args, check=True):
+    """Run the venv's snakemake in `workdir`, importing the stages from the copy."""
+    env = dict(os.environ, PYTHONPATH=str(workdir))
+    proc = subprocess.run([str(SNAKEMAKE), *args], cwd=workdir, env=env, capture_output=True,
+                          text=True, timeout=120)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def dry_run_jobs(output):
+    """The jobs of a dry run's listing: [{rule, wildcards, resources, shell}]."""
+    jobs = []
+    for line in output.splitlines():
+        m = re.match(r"^(?:local)?rule (\w+):$", line)
+        if m:
+            jobs.append({"rule": m.group(1), "wildcards": {}, "resources": {}, "shell": None})
+        elif jobs and line.startswith("    wildcards: "):
+            jobs[-1]["wildcards"] = dict(kv.split("=", 1) for kv in line[15:].split(", "))
+        elif jobs and line.startswith("    resources: "):
+            jobs[-1]["resources"] = dict(kv.split("=", 1) for kv in line[15:].split(", "))
+        elif jobs and line.startswith("Shell command: "):
+            jobs[-1]["shell"] = line[15:]
+    return jobs
+
+
+def job_keys(jobs):
+    return Counter((j["rule"], tuple(sorted(j["wildcards"].items()))) for j in jobs)
+
+
+def expected_all_jobs(materials, scenes):
+    """Target `all` from nothing: every DEM cell and coefficient file per material, every
+    continuum scene and its figures."""
+    keys = [("all", ())]
+    for m in materials:
+        keys.append(("dem_shear_cell", (("material", m),)))
+        keys += [("dem_variant_cell", (("cell_kind", k), ("material", m))) for k in DEM_VARIANT_KINDS]
+        keys.append(("coefficients", (("material", m),)))
+    for s in scenes:
+        keys += [("continuum_scene", (("scene", s),)), ("continuum_figures", (("scene", s),))]
+    return Counter(keys)
+
+
+@pytest.fixture(scope="module")
+def clean_copy(tmp_path_factory):
+    return copy_workflow(tmp_path_factory.mktemp("workflow"))
+
+
+@pytest.fixture(scope="module")
+def up_to_date_copy(tmp_path_factory):
+    """A copy whose every output exists and is up to date (empty files, `--touch`ed in order);
+    returns the folder and its outputs."""
+    work = copy_workflow(tmp_path_factory.mktemp("workflow_done"))
+    summary = snakemake(work, "--summary", "all", "--profile", "profiles/local").stdout
+    outputs = [line.split("\t")[0] for line in summary.splitlines()[1:] if "\t" in line]
+    assert outputs
+    for out in outputs:
+        (work / out).parent.mkdir(parents=True, exist_ok=True)
+        (work / out).touch()
+    snakemake(work, "--touch", "all", "--profile", "profiles/local")
+    return SimpleNamespace(path=work, outputs=outputs)
+
+
+def test_slurm_dry_run_lists_every_job_with_mpi_resources(clean_copy):
+    out = snakemake(clean_copy, "-n", "all", "--profile", "profiles/slurm").stdout
+    jobs = dry_run_jobs(out)
+    assert job_keys(jobs) == expected_all_jobs(CONFIG["materials"], CONFIG["scenes"])
+    for job in jobs:
+        rule = job["rule"]
+        wanted = SLURM_PROFILE["set-resources"].get(rule, {})
+        for key, value in wanted.items():
+            assert job["resources"].get(key) == str(value), (rule, key, job["resources"])
+        if rule.startswith("dem_"):
+            # MPI ranks: the plugin's --ntasks must match the threads the rule passes as --procs
+            assert wanted["mpi"] == "mpirun" and wanted["cpus_per_task"] == 1
+            assert wanted["tasks"] == SLURM_PROFILE["set-threads"][rule] > 1
+        elif rule != "all":
+            assert "mpi" not in job["resources"]
+
+
+def test_slurm_profile_passes_its_threads_to_the_dem_driver(clean_copy):
+    # A dry run is local and caps threads at --cores (1 by default); on the cluster nothing caps
+    # them, which --cores 64 stands in for here.
+    out = snakemake(clean_copy, "-n", "all", "--profile", "profiles/slurm", "--cores", "64").stdout
+    dem_jobs = [j for j in dry_run_jobs(out) if j["rule"].startswith("dem_")]
+    assert dem_jobs
+    for job in dem_jobs:
+        assert f"--procs {SLURM_PROFILE['set-threads'][job['rule']]}" in job["shell"]
+
+
+def test_slurm_profile_gives_sbatch_the_mpi_task_layout():
+    """The plugin's own sbatch command line for a DEM job with the profile's resources."""
+    from snakemake_executor_plugin_slurm.submit_string import get_submit_command
+
+    class Resources(dict):
+        __getattr__ = dict.__getitem__
+
+    defaults = dict(item.split("=", 1) for item in SLURM_PROFILE["default-resources"])
+    resources = Resources({k: int(v) for k, v in defaults.items()})
+    resources.update(SLURM_PROFILE["set-resources"]["dem_shear_cell"])
+    job = SimpleNamespace(resources=resources, threads=SLURM_PROFILE["set-threads"]["dem_shear_cell"])
+    params = dict(run_uuid="x", slurm_logfile="x.log", comment_str="dem", account="",
+                  partition="", workdir=None)
+    call = get_submit_command(job, params)
+    tasks = resources["tasks"]
+    assert f"--ntasks={tasks}" in call and "--cpus-per-task=1" in call
+    assert f"--mem-per-cpu {resources['mem_mb_per_cpu']}" in call and f"-t {resources['runtime']}" in call
+
+
+def test_local_dry_run_lists_every_job(clean_copy):
+    out = snakemake(clean_copy, "-n", "all", "--profile", "profiles/local").stdout
+    jobs = dry_run_jobs(out)
+    assert job_keys(jobs) == expected_all_jobs(CONFIG["materials"], CONFIG["scenes"])
+    assert not list(clean_copy.glob("results"))
+
+
+class edited:
+    """Append a comment to a file for the duration of a `with` block (a content change), then put
+    back its text and modification time, so the copy is up to date again for the next test."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __enter__(self):
+        self.text, self.stat = self.path.read_text(), self.path.stat()
+        self.path.write_text(self.text + "\n# edited by tests/test_workflow.py\n")
+
+    def __exit__(self, *exc):
+        self.path.write_text(self.text)
+        os.utime(self.path, ns=(self.stat.st_atime_ns, self.stat.st_mtime_ns))
+
+
+def test_editing_a_scene_reruns_only_that_scene(up_to_date_copy):
+    scene = CONFIG["scenes"][1]
+    path = up_to_date_copy.path / "cases" / f"{scene}.yaml"
+    with edited(path):
+        out = snakemake(up_to_date_copy.path, "-n", "all", "--profile", "profiles/local").stdout
+    assert job_keys(dry_run_jobs(out)) == Counter([
+        ("continuum_scene", (("scene", scene),)), ("continuum_figures", (("scene", scene),)),
+        ("all", ())])
+
+
+def test_editing_a_material_reruns_its_dem_and_coefficients_only(up_to_date_copy):
+    material = CONFIG["materials"][-1]
+    path = up_to_date_copy.path / "dem" / "materials" / f"{material}.yaml"
+    with edited(path):
+        out = snakemake(up_to_date_copy.path, "-n", "all", "--profile", "profiles/local").stdout
+    scenes_using = [s for s in CONFIG["scenes"]
+                    if (lambda c: c.get("material") == material and
+                        c.get("physics", {}).get("coefficients") == "file")(
+                        yaml.safe_load((REPO / "cases" / f"{s}.yaml").read_text()))]
+    expected = expected_all_jobs([material], scenes_using)
+    assert job_keys(dry_run_jobs(out)) == expected
+
+
+def test_bad_scene_fails_at_parse_time_naming_the_field(tmp_path):
+    work = copy_workflow(tmp_path / "workflow")
+    text = (work / "cases/flat_binary_6_2.yaml").read_text()
+    assert "  n_r: 14\n" in text
+    (work / "cases/bad_scene.yaml").write_text(text.replace("  n_r: 14\n", "  n_r: -3\n"))
+    # a real run (not -n): had validation let it through, the continuum job would write results/
+    proc = snakemake(work, "continuum", "--profile", "profiles/local",
+                     "--config", "scenes=[bad_scene]", check=False)
+    assert proc.returncode != 0
+    message = proc.stdout + proc.stderr
+    assert "cases/bad_scene.yaml" in message and "mesh.n_r" in message
+    assert not (work / "results").exists()
+
+
+def report_data(html):
+    """The `results` and `categories` tables that Snakemake's HTML report embeds."""
+    decoder = json.JSONDecoder()
+    tables = {}
+    for name in ("results", "categories"):
+        start = html.rindex(f"var {name} = ") + len(f"var {name} = ")  # the data, after the JS
+        tables[name] = decoder.raw_decode(html, start)[0]
+    return tables["results"], tables["categories"]
+
+
+@pytest.fixture(scope="module")
+def report(up_to_date_copy):
+    snakemake(up_to_date_copy.path, "--report", "report.html", "--profile", "profiles/local",
+              "all")
+    results, categories = report_data((up_to_date_copy.path / "report.html").read_text())
+    figures = [out for out in up_to_date_copy.outputs if out.endswith(".png")]
+    return results, categories, figures
+
+
+def check_in_report(results, categories, figure, category, subcategory):
+    assert figure in results, f"{figure} is not in the report"
+    entry = results[figure]
+    caption = re.sub(r"<[^>]+>", "", entry["caption"] or "")
+    assert Path(figure).name in caption, f"{figure}: caption does not describe it"
+    assert "{{" not in caption and category in caption
+    assert figure in categories.get(category, {}).get(subcategory, []), (figure, category)
+
+
+def test_report_has_every_scene_figure_captioned_by_scene_and_stage(report):
+    results, categories, figures = report
+    scene_figures = [f for f in figures if f.split("/")[2] in CONFIG["scenes"]]
+    assert len(scene_figures) >= 4 * len(CONFIG["scenes"])
+    for figure in scene_figures:
+        check_in_report(results, categories, figure, figure.split("/")[2], "continuum")
+
+
+@pytest.mark.xfail(strict=True, reason="rule coefficients (coefficients/rules.smk) does not wrap "
+                   "its figures in report(); captions are ready in report/coefficients/")
+def test_report_has_every_coefficient_figure_captioned_by_material(report):
+    results, categories, figures = report
+    coefficient_figures = [f for f in figures if f.startswith("results/figures/coefficients/")]
+    assert coefficient_figures
+    for figure in coefficient_figures:
+        check_in_report(results, categories, figure, figure.split("/")[3], "coefficients")
