@@ -32,6 +32,7 @@ rule continuum_scene:
         coefficients=scene_coefficient_input,
     output:
         h5="results/continuum/{scene}/{scene}.h5",
+        xdmf="results/continuum/{scene}/{scene}.xdmf",
         summary="results/continuum/{scene}/summary.json",
     log:
         "results/logs/continuum/{scene}.log",

@@ -17,6 +17,7 @@ import json
 from continuum.case import CaseError, load_case
 from continuum.coefficients_source import scene_coefficients
 from continuum.discharge import simulate_kinematic
+from continuum.field_export import write_xdmf
 from continuum.grid import build_grid
 from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
                               segregation_index, weight_fractions)
@@ -199,6 +200,7 @@ def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_
                "flow_closure": case.params["physics"]["flow_closure"],
                "wall_time_s": time.perf_counter() - start}
     write_result(out_h5, case, groups)
+    write_xdmf(out_h5)
     summary_json = summary_json or Path(out_h5).with_name("summary.json")
     write_summary(summary_json, summary)
     return summary

@@ -22,6 +22,7 @@ def test_run_writes_complete_self_describing_results(tmp_path):
                 "outlet_crossing_times_s", "outlet_segregation_index", "coefficients"):
         assert key in summary
     assert summary["species_conservation_max_relative_error"] < 1e-10
+    assert (tmp_path / "flat_binary_6_2.xdmf").exists()
     assert not list(tmp_path.glob("*.partial"))
     with h5py.File(out) as f:
         params = yaml.safe_load(f["case"].attrs["parameters_yaml"])
