@@ -15,10 +15,11 @@ What is described (the result file is written by `continuum.output.write_result`
   vtkRectilinearGrid of n_z x n_r cells; every field is cell-centred, indexed [z, r] like the grid.
   Cells outside the hopper wall have `volume` 0 (the cut-cell open volume);
 - a temporal collection, one step per snapshot group `/snapshots/NNN` at its `time_s`, with one
-  cell attribute per field: `material_fraction`, `flowing`, `u_r`, `u_z`, `strain_rate`, the
-  vector `velocity` = (u_r, u_z, 0) for glyphs and stream lines, and the composition split per
-  species, `composition_<species>` (a hyperslab of `composition` (k, n_z, n_r); names from the
-  `/outlet` attribute `species`);
+  cell attribute per field: `material_fraction`, `flowing`, `u_r`, `u_z`, `strain_rate` and any
+  other (n_z, n_r) dataset of the group (the momentum closure's `p`, `mu`, ...), the vector
+  `velocity` = (u_r, u_z, 0) for glyphs and stream lines, and the composition split per species,
+  `composition_<species>` (a hyperslab of `composition` (k, n_z, n_r); names from the `/outlet`
+  attribute `species`);
 - in every step, the static fields `volume` (/grid/volume, m^3), `fill_fraction` and the
   stagnant-zone critical time `critical_time` (/stagnant/critical_time, s; NaN in empty cells).
 
@@ -136,12 +137,23 @@ def _snapshot_groups(h5file):
 
 
 def _snapshot_fields(grid, h5file, ref, group, species, cell_shape):
-    for name in SNAPSHOT_FIELDS:
-        if name in group:
-            if group[name].shape != cell_shape:
-                raise FieldExportError(f"{group[name].name}: shape {group[name].shape}, "
-                                       f"expected {cell_shape} (n_z, n_r)")
-            _cell_field(grid, h5file, ref, name, group[name])
+    """Every cell field of a snapshot group: the known ones first, then any other (n_z, n_r)
+    dataset (e.g. the momentum closure's pressure), and each (k, n_z, n_r) dataset split per
+    species. Datasets of other shapes (face values) are left out."""
+    names = [n for n in SNAPSHOT_FIELDS if n in group]
+    names += sorted(n for n in group if n not in SNAPSHOT_FIELDS and n != "composition")
+    for name in names:
+        dataset = group[name]
+        if not isinstance(dataset, h5py.Dataset):
+            continue
+        if dataset.shape == cell_shape:
+            _cell_field(grid, h5file, ref, name, dataset)
+        elif name in SNAPSHOT_FIELDS:
+            raise FieldExportError(f"{dataset.name}: shape {dataset.shape}, expected "
+                                   f"{cell_shape} (n_z, n_r)")
+        elif dataset.shape == (len(species), *cell_shape):
+            for k, species_name in enumerate(species):
+                _species_field(grid, h5file, ref, f"{name}_{species_name}", dataset, k)
     if "u_r" in group and "u_z" in group:
         _velocity_field(grid, h5file, ref, group["u_r"], group["u_z"])
     if "composition" in group:

@@ -82,10 +82,11 @@ def test_snapshots_read_back_equal_hdf5(binary_result):
             grid = reader.GetOutputDataObject(0)
             check_mesh(grid, h5)
             arrays = cell_arrays(grid)
-            assert set(arrays) == {"material_fraction", "flowing", "u_r", "u_z", "strain_rate",
-                                   "velocity", "volume", "fill_fraction", "critical_time",
-                                   *(f"composition_{name}" for name in species)}
-            for name in ("material_fraction", "flowing", "u_r", "u_z", "strain_rate"):
+            cell_fields = [n for n in group if group[n].shape == h5["grid/volume"].shape]
+            assert {"material_fraction", "flowing", "u_r", "u_z", "strain_rate"} <= set(cell_fields)
+            assert set(arrays) == {*cell_fields, "velocity", "volume", "fill_fraction",
+                                   "critical_time", *(f"composition_{name}" for name in species)}
+            for name in cell_fields:
                 np.testing.assert_array_equal(arrays[name], group[name][()].ravel(), err_msg=name)
             composition = group["composition"][()]
             for k, name in enumerate(species):
@@ -139,3 +140,22 @@ def test_not_a_result_file_is_refused(tmp_path):
     with pytest.raises(FieldExportError, match="/grid/z_faces"):
         write_xdmf(bad)
     assert not list(tmp_path.glob("*.xdmf*"))
+
+
+def test_other_cell_fields_of_a_snapshot_are_exported_and_face_fields_left_out(binary_result,
+                                                                              tmp_path):
+    copy = tmp_path / "scene.h5"
+    copy.write_bytes(binary_result.read_bytes())
+    rng = np.random.default_rng(8)
+    with h5py.File(copy, "a") as h5:
+        group = sorted(h5["snapshots"].values(), key=lambda g: g.attrs["time_s"])[0]
+        n_z, n_r = h5["grid/volume"].shape
+        pressure = rng.random((n_z, n_r))
+        group.create_dataset("p", data=pressure).attrs["unit"] = "Pa"
+        group.create_dataset("F_r_faces", data=rng.random((n_z, n_r + 1)))
+        time_s = float(group.attrs["time_s"])
+    reader, _ = read_vtk(write_xdmf(copy))
+    reader.UpdateTimeStep(time_s)
+    arrays = cell_arrays(reader.GetOutputDataObject(0))
+    np.testing.assert_array_equal(arrays["p"], pressure.ravel())
+    assert "F_r_faces" not in arrays
