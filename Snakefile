@@ -9,6 +9,8 @@ import sys
 
 configfile: "config/config.yaml"
 
+report: "report/workflow.rst"
+
 # the interpreter running this workflow (the project venv) runs every stage
 PYTHON = sys.executable
 

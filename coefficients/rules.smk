@@ -41,8 +41,9 @@ rule coefficients:
         unpack(coefficient_inputs),
     output:
         json="results/coefficients/{material}.json",
-        figures=expand("results/figures/coefficients/{{material}}/{name}",
-                       name=COEFFICIENT_FIGURES),
+        figures=[report(f"results/figures/coefficients/{{material}}/{name}",
+                        caption=f"../report/coefficients/{name.removesuffix('.png')}.rst",
+                        category="{material}", subcategory="coefficients") for name in COEFFICIENT_FIGURES],
     log:
         "results/logs/coefficients/{material}.log",
     benchmark:

@@ -46,7 +46,7 @@ rule continuum_figures:
     input:
         "results/continuum/{scene}/{scene}.h5",
     output:
-        [report(f"results/figures/{{scene}}/{fig}.png", caption="../report/continuum_figures.rst",
+        [report(f"results/figures/{{scene}}/{fig}.png", caption=f"../report/continuum/{fig}.rst",
                 category="{scene}", subcategory="continuum") for fig in FIGURES],
     log:
         "results/logs/continuum/{scene}_figures.log",

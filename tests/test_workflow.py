@@ -247,8 +247,6 @@ def test_report_has_every_scene_figure_captioned_by_scene_and_stage(report):
         check_in_report(results, categories, figure, figure.split("/")[2], "continuum")
 
 
-@pytest.mark.xfail(strict=True, reason="rule coefficients (coefficients/rules.smk) does not wrap "
-                   "its figures in report(); captions are ready in report/coefficients/")
 def test_report_has_every_coefficient_figure_captioned_by_material(report):
     results, categories, figures = report
     coefficient_figures = [f for f in figures if f.startswith("results/figures/coefficients/")]
