@@ -16,13 +16,13 @@ PYTHON ?= python3
 .PHONY: all test install liggghts continuum clean-results
 
 all: install
-	$(BIN)/snakemake --cores $(CORES) all
+	$(BIN)/snakemake --profile profiles/local --cores $(CORES) all
 
 test: install
 	$(BIN)/pytest -m "not slow"
 
 continuum: install
-	$(BIN)/snakemake --cores $(CORES) continuum
+	$(BIN)/snakemake --profile profiles/local --cores $(CORES) continuum
 
 install: $(STAMP) liggghts
 
