@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import signal
 import sys
 
 from dem import LiggghtsError, MaterialError, RunCheckError, run_cell
@@ -17,6 +18,9 @@ def main(argv=None):
     parser.add_argument("--procs", type=int, default=1, help="MPI ranks (1 = serial)")
     parser.add_argument("--liggghts-log", default=None, help="keep LIGGGHTS' screen output here")
     args = parser.parse_args(argv)
+    # a cancelled Snakemake job sends SIGTERM: exit through Python so that LIGGGHTS is stopped and
+    # the scratch directory with the raw dump is removed
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     try:
         summary = run_cell(args.material, args.out, size=args.size, cell_kind=args.cell_kind,
                            n_procs=args.procs, log_path=args.liggghts_log)

@@ -14,7 +14,8 @@ two layers of glued spheres moved as one rigid body:
 Wall atoms all carry the mass of one d_max grain of the material (the sealing spheres are made
 denser), so that the equal force per atom that keeps the top wall rigid (fix aveforce) gives equal
 accelerations. The wall's reference height (the "wall band centre" of the trajectory) is the
-centre plane of its rough layer. The box side L is a multiple of both lattice spacings.
+centre plane of its rough layer. The box side L is a multiple of d_min (the sealing lattice); the
+rough lattice has round(L / 1.5 d_max) spheres per side, spaced L / that number.
 
 Counts. Weight fractions w_i become number fractions x_i = (w_i / d_i^3) / sum_j (w_j / d_j^3)
 (equal solid density), rounded to exact integers that sum to the requested count by the largest-
@@ -25,7 +26,8 @@ Size of the box. L^2 = V_solid / (phi_guess * gap), phi_guess = 0.6, so that the
 the target gap; L is at least 3 d_max so that the largest grains do not interact with their own
 periodic images across one grain. The actual gap is set by the confining pressure.
 
-Initial packing: random sequential addition (largest first) at solid fraction 0.3 between the walls,
+Initial packing: random sequential addition (largest first, overlap tests through a cell list) at
+solid fraction 0.3 between the walls,
 seeded (a prime above 10000), so the same material file gives the same start. Compaction from 0.3 to
 ~0.6 is done by the pressure-controlled top wall in LIGGGHTS.
 

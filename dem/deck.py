@@ -1,5 +1,12 @@
 """The LIGGGHTS shear-cell deck: run schedule and rendering of dem/templates/shear_cell.in (SI units).
 
+Contact model: Hertz normal force with the Mindlin-type history tangential force capped by Coulomb
+friction, plus constant-directional-torque rolling friction (LIGGGHTS "hertz / history / cdt"),
+the damping set by the restitution coefficient. Young's modulus is the material file's softened
+value: at the confining pressure p the mean overlap is delta/d ~ (1.7 p/E*)^(2/3), ~0.8 % for
+E = 5 MPa and p = 1 kPa, where dense-flow rheology no longer depends on stiffness, while the
+Rayleigh-time step grows as E^(-1/2). Wall atoms carry the grains' contact properties.
+
 Run schedule. The nominal shear rate is gamma_0 = 2 U / gap (wall speed U, target gap from the
 material file). The quick size has its own gap and count (quick_gap_m, quick_particle_count: the
 shipped files keep the gap and narrow the box) and U is scaled with its gap, so gamma_0 (and the

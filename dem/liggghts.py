@@ -43,8 +43,19 @@ def error_lines(text):
 def run_liggghts(deck_name, workdir, n_procs, screen_path):
     """Run a deck in `workdir`, screen output to `screen_path`. Raises LiggghtsError on failure."""
     with open(screen_path, "w") as screen:
-        proc = subprocess.run(command(deck_name, n_procs), cwd=workdir, stdout=screen,
-                              stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen(command(deck_name, n_procs), cwd=workdir, stdout=screen,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        try:
+            proc.wait()
+        except BaseException:
+            # interrupted (Ctrl-C, or SIGTERM turned into SystemExit by dem.__main__): SIGTERM first,
+            # which mpirun forwards to its ranks (SIGKILL would orphan them), then SIGKILL
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            raise
     with open(screen_path, errors="replace") as f:
         text = f.read()
     errors = error_lines(text)

@@ -6,7 +6,7 @@ description: >
   high restitution, almost no rolling resistance. Not one of the paper's materials.
 solid_density_kg_m3: 2500.0
 # Softened Young's modulus (real glass ~63 GPa). Denser grains load contacts no harder at a given
-# pressure, so the same 5 MPa keeps overlaps < 0.5 % d at 1 kPa (see lytag_binary.yaml).
+# pressure, so the same 5 MPa keeps mean overlaps at ~0.8 % d at 1 kPa (see lytag_binary.yaml).
 youngs_modulus_Pa: 5.0e6
 poisson_ratio: 0.22
 restitution: 0.9

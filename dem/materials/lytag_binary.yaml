@@ -8,9 +8,10 @@ description: >
 # Real lytag particle density is higher (~1300-1500 kg/m3); we keep the paper's value so the DEM
 # cell and the continuum scene describe the same material.
 solid_density_kg_m3: 825.0
-# Softened Young's modulus (real lytag: GPa). At 1 kPa confinement 5 MPa keeps the typical Hertz
-# overlap below ~0.5 % of a diameter (stiffness number (E*/p)^(2/3) ~ 200), where dense-flow
-# rheology is insensitive to stiffness, while the Rayleigh time step is ~30x that of a 5 GPa grain.
+# Softened Young's modulus (real lytag: GPa). At 1 kPa confinement 5 MPa keeps the mean Hertz
+# overlap at ~0.8 % of a diameter (mean contact force ~1.2 p d^2; stiffness number
+# (E*/p)^(2/3) ~ 200), below the ~1 % beyond which dense-flow rheology starts to depend on
+# stiffness, while the Rayleigh-time step is ~30x that of a 5 GPa grain.
 youngs_modulus_Pa: 5.0e6
 poisson_ratio: 0.25
 restitution: 0.5          # porous ceramic aggregate, dissipative impacts
@@ -29,7 +30,7 @@ conditions:
   # ~0.1-0.6 m/s across shear bands of ~10 d), but at 10 1/s (I ~ 0.03) this cell is
   # quasi-static: the shear band wanders and locks to a wall, the core rate changed by 30 %
   # between the halves of an 8-strain sample (measured); at 20 1/s the core profile is linear
-  # within 1 % and steady within 6 %. In the dense regime D and S scale with gamma_dot d^2, so the
+  # within 3 % and the halves agree within 6 % (measured, serial and 2 MPI ranks). In the dense regime D and S scale with gamma_dot d^2, so the
   # coefficients transfer to the scene's local shear rate by that scaling.
   wall_speed_m_s: 0.5
   gap_m: 0.05             # ~10 coarse diameters; the analysed core (wall layers excluded) ~ 5

@@ -7,7 +7,7 @@ description: >
 # 825 kg/m3 is the paper's value as used in its continuum model (Table 1, "solids density");
 # real lytag particle density is higher (~1300-1500 kg/m3).
 solid_density_kg_m3: 825.0
-# Softened Young's modulus: see lytag_binary.yaml (overlap < 0.5 % d at 1 kPa).
+# Softened Young's modulus: see lytag_binary.yaml (mean overlap ~0.8 % d at 1 kPa).
 youngs_modulus_Pa: 5.0e6
 poisson_ratio: 0.25
 restitution: 0.5
@@ -18,10 +18,11 @@ species:
   - {name: intermediate, diameter_m: 5.5e-3, weight_fraction: 0.33333333}
   - {name: fine, diameter_m: 2.6e-3, weight_fraction: 0.33333334}
 conditions:
-  # 0.80 m hopper with a conical section: Janssen stress at mid-height ~ 2 kPa, arching in the
+  # 0.80 m hopper with a conical section: Janssen stress at mid-height of the cylinder ~ 1.6 kPa
+  # (rho_b ~ 500 kg/m3, mu_w K ~ 0.16, z ~ 0.38 m), arching in the
   # flowing core lowers it; 1 kPa as for the binary, so the two lytag cells are comparable.
   pressure_Pa: 1000.0
-  wall_speed_m_s: 0.8     # nominal 2U/gap = 20 1/s (I ~ 0.07), see lytag_binary.yaml
+  wall_speed_m_s: 0.8     # nominal 2U/gap = 20 1/s (I ~ 0.1), see lytag_binary.yaml
   gap_m: 0.08             # ~10 coarse diameters: the 7.8 mm class needs room beside the walls
   particle_count: 3500
   quick_gap_m: 0.08        # quick size: the default gap in a narrower box (fewer grains)

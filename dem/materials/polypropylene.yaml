@@ -5,7 +5,7 @@ description: >
   Polypropylene pellets, 5 mm, solid density 900 kg/m3 (Table 1 of the paper). Smooth polymer
   surface: moderate friction; lenticular pellet shape represented by mild rolling resistance.
 solid_density_kg_m3: 900.0
-# Softened Young's modulus (real PP ~1.5 GPa): overlap < 0.5 % d at 1 kPa, see lytag_binary.yaml.
+# Softened Young's modulus (real PP ~1.5 GPa): mean overlap ~0.8 % d at 1 kPa, see lytag_binary.yaml.
 youngs_modulus_Pa: 5.0e6
 poisson_ratio: 0.4
 restitution: 0.6
@@ -14,7 +14,8 @@ rolling_friction: 0.05
 species:
   - {name: mono, diameter_m: 5.0e-3, weight_fraction: 1.0}
 conditions:
-  # 0.65 m flat-bottomed hopper, 0.94 m fill: Janssen stress at mid-height ~ 1.7 kPa; flowing
+  # 0.65 m flat-bottomed hopper, 0.94 m fill: Janssen stress at mid-height ~ 2 kPa
+  # (rho_b ~ 540 kg/m3, mu_w K ~ 0.16, z ~ 0.47 m); flowing
   # core partly unloaded, so 1 kPa.
   pressure_Pa: 1000.0
   wall_speed_m_s: 0.6     # nominal 2U/gap = 20 1/s, I ~ 0.1 (dense regime); see lytag_binary.yaml
