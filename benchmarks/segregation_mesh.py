@@ -1,15 +1,23 @@
 """Benchmark: run time against error of the outlet composition curves, kinematic closure.
 
-For each paper scene with a mixture (6.2, 6.3) and mesh refinements 1x, 2x, 4x of the paper's
-mesh: the wall time of the full discharge with segregation (median of repeats, after a first
-run that compiles the numba kernels), and the L2 error over time of the outlet weight-fraction
-curves against the finest mesh of the ladder:
+For each paper scene with a mixture (6.2, 6.3) and mesh refinements 1x, 2x, 4x (8x) of the
+paper's mesh: the wall time of the full discharge with segregation (median of repeats, after a
+first run that compiles the numba kernels), and the L2 error over time of the outlet
+weight-fraction curves against the finest mesh of the ladder:
     err = sqrt( mean_t sum_k (w_k(t) - w_k,finest(t))^2 )   (weight fractions, 0..1)
-on the common sample times (401 samples over the discharge). Also the species conservation
-error and the number of steps. Writes results/benchmarks/segregation_mesh.csv with versions,
-CPU, thread count and date on every row.
+on the common sample times (401 samples over the discharge). Also the same norm of the difference
+to the next finer mesh, e_h = ||w_h - w_h/2||, and the observed convergence order from successive
+differences, p = log2(e_h / e_h/2); the species conservation error; the number of steps. Writes
+results/benchmarks/segregation_mesh.csv with versions, CPU, thread count and date on every row.
 
-    .venv/bin/python benchmarks/segregation_mesh.py [--scenes flat_binary_6_2 ...] [--levels 1 2 4] [--repeats 3]
+With --kernels: where the time of a step goes. Each kernel of the step (material_at, the flowing
+mask and avalanche destination, channel_fluxes, outflow_rate, strain_rate, segregation_fluxes,
+species_step) is called on its own, from a compiled repeat loop (no dispatch cost), on the states
+at 10%, 50% and 90% of the discharge; microseconds per call and the share of the measured time per
+step of the whole run. Writes results/benchmarks/segregation_mesh_kernels.csv.
+
+    .venv/bin/python benchmarks/segregation_mesh.py [--scenes flat_binary_6_2 ...] [--levels 1 2 4 8] [--repeats 3]
+    .venv/bin/python benchmarks/segregation_mesh.py --kernels [--scenes ...] [--levels 1 4]
 """
 
 import argparse
@@ -23,13 +31,18 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from numba import njit
 
+from continuum.advection import outflow_rate
 from continuum.case import load_case
 from continuum.coefficients_source import scene_coefficients
 from continuum.discharge import simulate_kinematic
 from continuum.grid import build_grid
+from continuum.kinematic import channel_fluxes, channel_top, material_at, source_weights
 from continuum.outlet import sample_outlet, weight_fractions
 from continuum.run import build_model
+from continuum.segregation import segregation_fluxes, strain_rate
+from continuum.transport import species_step
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "results" / "benchmarks" / "segregation_mesh.csv"
@@ -63,37 +76,230 @@ def run_once(name, level):
     return wall, weight_fractions(mass), res.stats["steps"], cons, case.mesh_shape
 
 
+# ---- per-kernel profile -------------------------------------------------------------------------
+KERNEL_OUT = REPO / "results" / "benchmarks" / "segregation_mesh_kernels.csv"
+STATE_FRACTIONS = (0.1, 0.5, 0.9)   # states sampled over the discharge for the kernel timings
+
+
+@njit
+def _rep_material_at(n, apex, full, lo, hi, table):
+    s = 0.0
+    for _ in range(n):
+        s += material_at(apex, full, lo, hi, table)[0, 0]
+    return s
+
+
+@njit
+def _rep_setup(n, t_new, M, M_new, dt, tc, channel_cell, full, outlet_area, volume, flowing):
+    s = 0.0
+    for _ in range(n):
+        loss = np.maximum(M - M_new, 0.0) / dt
+        for j in range(M.shape[0]):
+            for i in range(M.shape[1]):
+                flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
+        for i in range(M.shape[1]):
+            if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
+                flowing[0, i] = True
+        target = channel_top(M_new, full, flowing)
+        w = source_weights(target, flowing, volume)
+        s += loss[0, 0] + w[0]
+    return s
+
+
+@njit
+def _rep_channel_fluxes(n, S, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_v):
+    s = 0.0
+    for _ in range(n):
+        F_r, F_z = channel_fluxes(S, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_v)
+        s += F_z[0, 0]
+    return s
+
+
+@njit
+def _rep_outflow(n, F_r, F_z):
+    s = 0.0
+    for _ in range(n):
+        s += outflow_rate(F_r, F_z)[0, 0]
+    return s
+
+
+@njit
+def _rep_strain_rate(n, F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing):
+    s = 0.0
+    for _ in range(n):
+        s += strain_rate(F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing)[0, 0]
+    return s
+
+
+@njit
+def _rep_segregation(n, c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled):
+    s = 0.0
+    for _ in range(n):
+        J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
+        s += J_r[0, 0, 0]
+    return s
+
+
+@njit
+def _rep_species_step(n, m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
+    s = 0.0
+    for _ in range(n):
+        m_new, out = species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt)
+        s += out[0]
+    return s
+
+
+def _time_per_call(fn, *args, target_s=0.05, repeats=5):
+    """Median seconds per call of a jitted repeat wrapper fn(n, *args)."""
+    fn(1, *args)
+    n = 1
+    while True:
+        t = time.perf_counter()
+        fn(n, *args)
+        if time.perf_counter() - t > 0.01 or n > 1 << 20:
+            break
+        n *= 4
+    n = max(1, int(n * target_s / max(time.perf_counter() - t, 1e-9)))
+    samples = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn(n, *args)
+        samples.append((time.perf_counter() - t) / n)
+    return statistics.median(samples)
+
+
+def kernel_profile(name, level, env):
+    """Seconds per call of each kernel of the kinematic step, on the states at STATE_FRACTIONS of
+    the discharge, against the measured seconds per step of the whole run."""
+    from continuum.discharge_kernel import crater_apex
+    from continuum.fill import initial_composition
+    from continuum.kinematic import SMALL_CELL, build_material_tables, virtual_sink_depth
+    case = load_case(REPO / "cases" / f"{name}.yaml", {"mesh.refinement": level})
+    grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
+    model = build_model(case)
+    co = scene_coefficients(case)
+    end = 1.05 * model.discharge_end_time
+    simulate_kinematic(case, grid, model, co, end)     # compile
+    walls = []
+    for _ in range(3):
+        res = simulate_kinematic(case, grid, model, co, end)
+        walls.append(res.stats["wall_time_s"])
+    per_step = statistics.median(walls) / res.stats["steps"]
+    attempts_per_step = 1.0   # rejected attempts are rare (see step_limited_by); counted as 1
+    tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
+    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    ring = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
+    channel_cell = grid.volume >= SMALL_CELL * ring[None, :]
+    d = np.asarray(case.params["mixture"]["diameters_m"], float)
+    z_v = virtual_sink_depth(case.hopper.outlet_radius, case.B)
+    rows = []
+    steps = np.diff(np.concatenate([[0.0], res.times]))
+    for frac in STATE_FRACTIONS:
+        t = frac * model.discharge_end_time
+        state = simulate_kinematic(case, grid, model, co, t)
+        m = state.final
+        dt = float(np.median(steps[(res.times > t - 1.0) & (res.times < t + 1.0)]))
+        apex = lambda tt: crater_apex(tt, case.flow_rate, model.end_vacated, model.vacated_table, model.apex_table)
+        M = material_at(apex(t), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
+        M_new = material_at(apex(t + dt), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
+        loss = np.maximum(M - M_new, 0.0) / dt
+        flowing = (tc <= t + dt) & (M_new > 0.0) & channel_cell
+        flowing[0] |= (grid.outlet_area > 0.0) & (M_new[0] > 0.0)
+        target = channel_top(M_new, tables.full, flowing)
+        weights = source_weights(target, flowing, grid.volume)
+        F_r, F_z = channel_fluxes(loss.sum(), target, weights, flowing, grid.r_faces, grid.z_faces,
+                                  grid.outlet_area, case.B, z_v)
+        gamma = strain_rate(F_r, F_z, grid.area_r, grid.area_z, grid.r_centers, grid.dr, grid.dz, flowing)
+        active = flowing & (M > 0.0) & (M_new > 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = np.where(M > 0.0, m / np.where(M > 0.0, M, 1.0), 0.0)
+        args = (co.diffusion, co.shear_segregation, co.percolation, d, co.scaled)
+        J_r, J_z = segregation_fluxes(c, gamma, active, grid.area_r, grid.area_z, grid.dr, grid.dz, *args)
+        timings = {
+            "material_at": _time_per_call(_rep_material_at, apex(t + dt), tables.full, tables.apex_lo,
+                                          tables.apex_hi, tables.table),
+            "flowing_and_source": _time_per_call(_rep_setup, t + dt, M, M_new, dt, tc, channel_cell, tables.full,
+                                                 grid.outlet_area, grid.volume, flowing.copy()),
+            "channel_fluxes": _time_per_call(_rep_channel_fluxes, loss.sum(), target, weights, flowing,
+                                             grid.r_faces, grid.z_faces, grid.outlet_area, case.B, z_v),
+            "outflow_rate": _time_per_call(_rep_outflow, F_r, F_z),
+            "strain_rate": _time_per_call(_rep_strain_rate, F_r, F_z, grid.area_r, grid.area_z,
+                                          grid.r_centers, grid.dr, grid.dz, flowing),
+            "segregation_fluxes": _time_per_call(_rep_segregation, c, gamma, active, grid.area_r,
+                                                 grid.area_z, grid.dr, grid.dz, *args),
+            "species_step": _time_per_call(_rep_species_step, m, M, loss, F_r, F_z, J_r, J_z, target,
+                                           weights, dt),
+        }
+        for kernel, sec in timings.items():
+            rows.append({"scene": name, "refinement": level, "state_time_s": round(t, 3),
+                         "kernel": kernel, "us_per_call": round(sec * 1e6, 3),
+                         "share_of_step": round(sec * attempts_per_step / per_step, 4),
+                         "us_per_step_whole_run": round(per_step * 1e6, 3),
+                         "flowing_cells": int(flowing.sum()), "cells": int(flowing.size), **env})
+            print({k: rows[-1][k] for k in ("scene", "refinement", "state_time_s", "kernel",
+                                            "us_per_call", "share_of_step", "us_per_step_whole_run")})
+    return rows
+
+
+def mesh_ladder(name, levels, repeats, env):
+    run_once(name, min(levels))  # compile (the kernels do not depend on the mesh size)
+    runs = {}
+    for level in levels:
+        walls, last = [], None
+        for _ in range(repeats if level < max(levels) else 1):
+            wall, w, steps, cons, shape = run_once(name, level)
+            walls.append(wall)
+            last = (w, steps, cons, shape)
+        runs[level] = (statistics.median(walls), *last)
+        print(name, level, f"{runs[level][0]:.3f} s", steps, flush=True)
+
+    def l2(a, b):
+        ok = ~np.isnan(a).any(axis=1) & ~np.isnan(b).any(axis=1)
+        return float(np.sqrt(np.mean(np.sum((a[ok] - b[ok]) ** 2, axis=1))))
+
+    levels = sorted(runs)
+    finest = runs[levels[-1]][1]
+    diff_next = {lv: l2(runs[lv][1], runs[nx][1]) for lv, nx in zip(levels[:-1], levels[1:])}
+    rows = []
+    for n, level in enumerate(levels):
+        wall, w, steps, cons, shape = runs[level]
+        nxt = levels[n + 1] if n + 1 < len(levels) else None
+        order = ""
+        if nxt is not None and nxt in diff_next and diff_next[nxt] > 0.0:
+            order = round(float(np.log(diff_next[level] / diff_next[nxt]) / np.log(nxt / level)), 3)
+        rows.append({"scene": name, "refinement": level, "n_r": shape[0], "n_z": shape[1],
+                     "wall_time_median_s": round(wall, 4), "repeats": repeats if level < max(levels) else 1,
+                     "steps": steps, "outlet_l2_error_vs_finest": l2(w, finest),
+                     "outlet_l2_diff_vs_next_finer": diff_next.get(level, ""),
+                     "observed_order": order, "species_conservation_error": cons, **env})
+        print(rows[-1])
+    return rows
+
+
+def write_csv(path, rows):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", nargs="+", default=["flat_binary_6_2", "conical_ternary_6_3"])
     ap.add_argument("--levels", nargs="+", type=int, default=[1, 2, 4])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--kernels", action="store_true", help="per-kernel profile instead of the mesh ladder")
     args = ap.parse_args()
     env = environment()
     rows = []
     for name in args.scenes:
-        runs = {}
-        for level in args.levels:
-            run_once(name, level)  # compile / warm caches
-            walls, last = [], None
-            for _ in range(args.repeats if level < max(args.levels) else 1):
-                wall, w, steps, cons, shape = run_once(name, level)
-                walls.append(wall)
-                last = (w, steps, cons, shape)
-            runs[level] = (statistics.median(walls), *last)
-        finest = runs[max(args.levels)][1]
-        for level, (wall, w, steps, cons, shape) in runs.items():
-            ok = ~np.isnan(w).any(axis=1) & ~np.isnan(finest).any(axis=1)
-            err = float(np.sqrt(np.mean(np.sum((w[ok] - finest[ok]) ** 2, axis=1))))
-            rows.append({"scene": name, "refinement": level, "n_r": shape[0], "n_z": shape[1],
-                         "wall_time_median_s": round(wall, 4), "steps": steps,
-                         "outlet_l2_error_vs_finest": err, "species_conservation_error": cons, **env})
-            print(rows[-1])
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    with open(OUT, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+        if args.kernels:
+            for level in args.levels:
+                rows += kernel_profile(name, level, env)
+        else:
+            rows += mesh_ladder(name, sorted(args.levels), args.repeats, env)
+    write_csv(KERNEL_OUT if args.kernels else OUT, rows)
 
 
 if __name__ == "__main__":

@@ -51,8 +51,18 @@ def composition_faces(c, open_cell, F_r, F_z):
     Faces with F = 0 get zeros. On the outlet (j = 0) and the top (j = n_z) the face value is the
     inside cell's when the flow leaves the domain and zero when it enters (air carries no solids)."""
     n_k, n_z, n_r = c.shape
-    c_r = np.zeros((n_k, n_z, n_r + 1))
-    c_z = np.zeros((n_k, n_z + 1, n_r))
+    c_r = np.empty((n_k, n_z, n_r + 1))
+    c_z = np.empty((n_k, n_z + 1, n_r))
+    composition_faces_into(c, open_cell, F_r, F_z, c_r, c_z)
+    return c_r, c_z
+
+
+@njit(cache=True)
+def composition_faces_into(c, open_cell, F_r, F_z, c_r, c_z):
+    """`composition_faces` into caller-owned arrays c_r, c_z (overwritten)."""
+    n_k, n_z, n_r = c.shape
+    c_r[:] = 0.0
+    c_z[:] = 0.0
     for j in range(n_z):
         for i in range(1, n_r):
             if F_r[j, i] == 0.0:
@@ -72,7 +82,6 @@ def composition_faces(c, open_cell, F_r, F_z):
             u, d, uu = (j - 1, j, j - 2) if F_z[j, i] > 0.0 else (j, j - 1, j + 1)
             has_uu = 0 <= uu < n_z and open_cell[uu, i]
             _limited_face(c[:, u, i], c[:, d, i], c[:, uu if has_uu else u, i], has_uu, c_z[:, j, i])
-    return c_r, c_z
 
 
 @njit(cache=True)

@@ -11,8 +11,8 @@ from numba import njit
 
 from continuum.advection import outflow_rate
 from continuum.kinematic import channel_fluxes, channel_top, material_at, source_weights
-from continuum.segregation import GAMMA_DOT_FLOOR, segregation_fluxes, strain_rate
-from continuum.transport import species_step
+from continuum.segregation import GAMMA_DOT_FLOOR, segregation_fluxes_into, strain_rate
+from continuum.transport import compositions_into, species_step_into
 
 # step-limit codes recorded per step
 LIMITS = ("courant", "positivity", "apex", "segregation", "max_step", "end")
@@ -54,10 +54,27 @@ def advance(m, M, t, dt, t_stop,
             rec_t, rec_out, rec_limit, n_rec):
     """Step from t to t_stop (or until the record buffers are full). Returns
     (m, M, t, dt, n_rec, status, F_r, F_z, gamma, flowing); status 0 = reached t_stop,
-    1 = buffers full, 2 = no admissible step (the caller raises)."""
+    1 = buffers full, 2 = no admissible step (the caller raises).
+
+    Work arrays are allocated once per call, the compositions once per step (not per attempt),
+    and the species update stops at the highest row that flows or that the crater cuts (the rows
+    above are stagnant or empty and keep their volumes exactly)."""
     n_k, n_z, n_r = m.shape
+    m = m.copy()                       # the kernel double-buffers m; the caller's array stays
+    m_try = np.empty_like(m)
     gamma = np.zeros((n_z, n_r))
     flowing = np.zeros((n_z, n_r), dtype=np.bool_)
+    active = np.zeros((n_z, n_r), dtype=np.bool_)
+    has = np.zeros((n_z, n_r), dtype=np.bool_)
+    loss = np.zeros((n_z, n_r))
+    lng = np.zeros((n_z, n_r))
+    c = np.zeros((n_k, n_z, n_r))
+    c_r = np.zeros((n_k, n_z, n_r + 1))
+    c_z = np.zeros((n_k, n_z + 1, n_r))
+    J_r = np.zeros((n_k, n_z, n_r + 1))
+    J_z = np.zeros((n_k, n_z + 1, n_r))
+    out_k = np.zeros(n_k)
+    arrivals = np.zeros(n_k)
     F_r = np.zeros((n_z, n_r + 1))
     F_z = np.zeros((n_z + 1, n_r))
     vol_max = volume.max()
@@ -79,21 +96,27 @@ def advance(m, M, t, dt, t_stop,
         if t_stop - t <= dt:
             dt = t_stop - t
             limit = END
+        compositions_into(m, M, c, has)     # of the state at t: the same for every attempt
         ok = False
         for attempt in range(60):
             t_new = t + dt
             M_new = material_at(crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table),
                                 full, apex_lo, apex_hi, table)
-            loss = np.maximum(M - M_new, 0.0) / dt
             S_total = 0.0
+            rows = 0                        # rows >= `rows` neither flow nor lose material
             for j in range(n_z):
                 for i in range(n_r):
+                    loss[j, i] = max(M[j, i] - M_new[j, i], 0.0) / dt
                     flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
                     S_total += loss[j, i]
+                    if loss[j, i] != 0.0 or flowing[j, i]:
+                        rows = j + 1
             for i in range(n_r):
                 if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
                     flowing[0, i] = True
+                    rows = max(rows, 1)
             target = channel_top(M_new, full, flowing)
+            rows = max(rows, target + 1)
             weights = source_weights(target, flowing, volume)
             F_r, F_z = channel_fluxes(S_total, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_virtual)
             out = outflow_rate(F_r, F_z)
@@ -107,25 +130,21 @@ def advance(m, M, t, dt, t_stop,
                 limit = COURANT
                 continue
             if segregating:
-                active = flowing & (M > 0.0) & (M_new > 0.0)
-                gamma = strain_rate(F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing)
-                gamma_max = max(gamma.max(), 1.0)
-                c = np.zeros((n_k, n_z, n_r))
                 for j in range(n_z):
                     for i in range(n_r):
-                        if M[j, i] > 0.0:
-                            for k in range(n_k):
-                                c[k, j, i] = m[k, j, i] / M[j, i]
-                J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
-            else:
-                J_r = np.zeros((n_k, n_z, n_r + 1))
-                J_z = np.zeros((n_k, n_z + 1, n_r))
-            m_try, out_k = species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt)
+                        active[j, i] = flowing[j, i] and M[j, i] > 0.0 and M_new[j, i] > 0.0
+                gamma = strain_rate(F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing)
+                gamma_max = max(gamma.max(), 1.0)
+                segregation_fluxes_into(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled,
+                                        J_r, J_z, lng)
+            species_step_into(m, c, has, loss, F_r, F_z, J_r, J_z, target, weights, dt, rows,
+                              c_r, c_z, m_try, out_k, arrivals)
             bad = False
-            for v in m_try.ravel():
-                if not (v >= -positivity_tol * vol_max):   # also catches NaN
-                    bad = True
-                    break
+            for k in range(n_k):
+                for j in range(rows):
+                    for i in range(n_r):
+                        if not (m_try[k, j, i] >= -positivity_tol * vol_max):   # also catches NaN
+                            bad = True
             if not bad:
                 ok = True
                 break
@@ -133,7 +152,7 @@ def advance(m, M, t, dt, t_stop,
             limit = POSITIVITY
         if not ok:
             return m, M, t, dt, n_rec, 2, F_r, F_z, gamma, flowing
-        m = m_try
+        m, m_try = m_try, m
         M = M_new
         t = t_new
         rec_t[n_rec] = t

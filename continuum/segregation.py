@@ -117,9 +117,93 @@ def _face_flux(ca, cb, ga, gb, h, area, vertical, D, S, P, d, scaled, out):
 
 
 @njit(cache=True)
+def mechanisms(D, S, P):
+    """Which flux mechanisms can be non-zero: (diffusion, shear, percolation). A mechanism whose
+    coefficients are all zero contributes exactly 0 to every face flux and is skipped."""
+    return np.any(D != 0.0), np.any(S != 0.0), np.any(P != 0.0)
+
+
+@njit(cache=True, inline="always")
+def _pair_fluxes(c, a_j, a_i, b_j, b_i, lng_a, lng_b, ga, gb, h, area, vertical, D, S, P, d, scaled,
+                 use_d, use_s, use_p, J, f_j, f_i):
+    """`_face_flux` for the face between cells a and b of c[k, j, i], written into J[k, f_j, f_i],
+    with ln(gamma_dot + floor) precomputed per cell and the mechanisms without coefficients left
+    out (the same arithmetic as `_face_flux` for the terms that remain)."""
+    n_k = c.shape[0]
+    gface = 0.5 * (ga + gb)
+    dlng = (lng_b - lng_a) / h
+    d_bar = 0.0
+    if use_p and vertical:
+        for k in range(n_k):
+            d_bar += 0.5 * (c[k, a_j, a_i] + c[k, b_j, b_i]) * d[k]
+    for k in range(n_k):
+        J[k, f_j, f_i] = 0.0
+    for k in range(n_k):
+        cak, cbk = c[k, a_j, a_i], c[k, b_j, b_i]
+        sk = gface * d[k] ** 2 if scaled else 1.0
+        for l in range(k + 1, n_k):
+            cal, cbl = c[l, a_j, a_i], c[l, b_j, b_i]
+            sl = gface * d[l] ** 2 if scaled else 1.0
+            x = 0.0
+            if use_s or (use_p and vertical):
+                v = (S[k] * sk - S[l] * sl) * dlng if use_s else 0.0
+                if use_p and vertical:
+                    v -= (P[k] * sk - P[l] * sl) / d_bar
+                x = v * (cak * cbl if v > 0.0 else cbk * cal)
+            if use_d:
+                ck, cl = 0.5 * (cak + cbk), 0.5 * (cal + cbl)
+                x -= (D[k] * sk * cl * (cbk - cak) - D[l] * sl * ck * (cbl - cal)) / h
+            J[k, f_j, f_i] += x
+            J[l, f_j, f_i] -= x
+    for k in range(n_k):
+        J[k, f_j, f_i] *= area
+
+
+@njit(cache=True)
+def segregation_fluxes_into(c, gamma_dot, active, area_r, area_z, dr, dz, D, S, P, d, scaled,
+                            J_r, J_z, lng):
+    """`segregation_fluxes` into caller-owned arrays J_r, J_z (overwritten) with a work array lng
+    (n_z, n_r). Identical results: the same arithmetic face by face, ln(gamma_dot) evaluated once
+    per active cell instead of twice per face, and a mechanism without coefficients skipped (its
+    terms are exactly zero)."""
+    n_k, n_z, n_r = c.shape
+    use_d, use_s, use_p = mechanisms(D, S, P)
+    J_r[:] = 0.0
+    J_z[:] = 0.0
+    for j in range(n_z):
+        for i in range(n_r):
+            if active[j, i]:
+                lng[j, i] = np.log(gamma_dot[j, i] + GAMMA_DOT_FLOOR)
+    for j in range(n_z):
+        for i in range(1, n_r):
+            if active[j, i - 1] and active[j, i] and area_r[j, i] > 0.0:
+                _pair_fluxes(c, j, i - 1, j, i, lng[j, i - 1], lng[j, i], gamma_dot[j, i - 1],
+                             gamma_dot[j, i], dr, area_r[j, i], False, D, S, P, d, scaled,
+                             use_d, use_s, use_p, J_r, j, i)
+    for j in range(1, n_z):
+        for i in range(n_r):
+            if active[j - 1, i] and active[j, i] and area_z[j, i] > 0.0:
+                _pair_fluxes(c, j - 1, i, j, i, lng[j - 1, i], lng[j, i], gamma_dot[j - 1, i],
+                             gamma_dot[j, i], dz, area_z[j, i], True, D, S, P, d, scaled,
+                             use_d, use_s, use_p, J_z, j, i)
+
+
+@njit(cache=True)
 def segregation_fluxes(c, gamma_dot, active, area_r, area_z, dr, dz, D, S, P, d, scaled):
     """Face fluxes j_k A (m^3/s of bulk material) of every species: J_r (k, n_z, n_r+1),
     J_z (k, n_z+1, n_r), zero on faces touching a cell that is not `active`."""
+    n_k, n_z, n_r = c.shape
+    J_r = np.zeros((n_k, n_z, n_r + 1))
+    J_z = np.zeros((n_k, n_z + 1, n_r))
+    segregation_fluxes_into(c, gamma_dot, active, area_r, area_z, dr, dz, D, S, P, d, scaled,
+                            J_r, J_z, np.empty((n_z, n_r)))
+    return J_r, J_z
+
+
+@njit(cache=True)
+def segregation_fluxes_reference(c, gamma_dot, active, area_r, area_z, dr, dz, D, S, P, d, scaled):
+    """The plain face-by-face form through `_face_flux` (every mechanism, no skips): the reference
+    the fast kernel is tested against."""
     n_k, n_z, n_r = c.shape
     J_r = np.zeros((n_k, n_z, n_r + 1))
     J_z = np.zeros((n_k, n_z + 1, n_r))

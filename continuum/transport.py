@@ -17,34 +17,45 @@ material between cells or out of the outlet, so each species is conserved to rou
 import numpy as np
 from numba import njit
 
-from continuum.advection import composition_faces
+from continuum.advection import composition_faces_into
 
 
 @njit(cache=True)
-def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
-    """One explicit step. Returns (m_new, outlet (k,) m^3 of each species leaving in the step)."""
+def compositions_into(m, M, c, has):
+    """c[k] = m[k] / M where the cell holds material (has = True), 0 elsewhere; in place."""
     n_k, n_z, n_r = m.shape
-    c = np.zeros((n_k, n_z, n_r))
-    has = np.zeros((n_z, n_r), dtype=np.bool_)
     for j in range(n_z):
         for i in range(n_r):
-            if M[j, i] > 0.0:
-                has[j, i] = True
-                for k in range(n_k):
-                    c[k, j, i] = m[k, j, i] / M[j, i]
-    c_r, c_z = composition_faces(c, has, F_r, F_z)
-    m_new = m.copy()
-    outlet = np.zeros(n_k)
-    arrivals = np.zeros(n_k)
+            has[j, i] = M[j, i] > 0.0
+            for k in range(n_k):
+                c[k, j, i] = m[k, j, i] / M[j, i] if has[j, i] else 0.0
+
+
+@njit(cache=True)
+def species_step_into(m, c, has, loss, F_r, F_z, J_r, J_z, target, weights, dt, rows,
+                      c_r, c_z, m_new, outlet, arrivals):
+    """`species_step` with the compositions c, has (`compositions_into`) given and caller-owned
+    work and result arrays (c_r, c_z, m_new, outlet, arrivals: overwritten). Only rows < `rows`
+    are updated: the caller guarantees that F, J and loss vanish on every face and cell above (no
+    flow, no crater cut: stagnant or empty rows), where m_new = m - dt * 0 = m exactly, so the
+    result is identical to updating every row."""
+    n_k, n_z, n_r = m.shape
+    rows = min(rows, n_z)
+    composition_faces_into(c, has, F_r, F_z, c_r, c_z)
     for k in range(n_k):
-        for j in range(n_z):
+        outlet[k] = 0.0
+        arrivals[k] = 0.0
+        for j in range(rows, n_z):
+            for i in range(n_r):
+                m_new[k, j, i] = m[k, j, i]
+        for j in range(rows):
             for i in range(n_r):
                 g_out = (F_r[j, i + 1] * c_r[k, j, i + 1] + J_r[k, j, i + 1]
                          - F_r[j, i] * c_r[k, j, i] - J_r[k, j, i]
                          + F_z[j + 1, i] * c_z[k, j + 1, i] + J_z[k, j + 1, i]
                          - F_z[j, i] * c_z[k, j, i] - J_z[k, j, i])
                 uncovered = loss[j, i] * c[k, j, i]
-                m_new[k, j, i] -= dt * (g_out + uncovered)
+                m_new[k, j, i] = m[k, j, i] - dt * (g_out + uncovered)
                 arrivals[k] += dt * uncovered
         for i in range(n_r):
             outlet[k] -= dt * (F_z[0, i] * c_z[k, 0, i] + J_z[k, 0, i])
@@ -53,4 +64,18 @@ def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
                 m_new[k, target, i] += arrivals[k] * weights[i]
         else:
             outlet[k] += arrivals[k]
+
+
+@njit(cache=True)
+def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
+    """One explicit step. Returns (m_new, outlet (k,) m^3 of each species leaving in the step)."""
+    n_k, n_z, n_r = m.shape
+    c = np.zeros((n_k, n_z, n_r))
+    has = np.zeros((n_z, n_r), dtype=np.bool_)
+    compositions_into(m, M, c, has)
+    m_new = np.empty_like(m)
+    outlet = np.zeros(n_k)
+    species_step_into(m, c, has, loss, F_r, F_z, J_r, J_z, target, weights, dt, n_z,
+                      np.zeros((n_k, n_z, n_r + 1)), np.zeros((n_k, n_z + 1, n_r)), m_new, outlet,
+                      np.zeros(n_k))
     return m_new, outlet
