@@ -62,10 +62,15 @@ def main(argv=None):
     ap.add_argument("--refine", type=int, default=1)
     ap.add_argument("--t-end", type=float, default=None, help="s; default 1.1 x model end")
     ap.add_argument("--sample-every", type=int, default=250)
+    ap.add_argument("--headroom", type=int, default=4, help="rows of air above the fill")
+    ap.add_argument("--gamma-reg", type=float, default=None, help="1/s; default ViscosityParams")
+    ap.add_argument("--tag", default="", help="suffix of the output files")
     ap.add_argument("--settling-speed", type=float, default=0.2,
                     help="m/s, compaction of flowing material (0: off); default ~ sqrt(g d)")
     args = ap.parse_args(argv)
-    s, hopper, surface, grid, model, phi0, solver = build_scene(args.refine)
+    visc = {} if args.gamma_reg is None else {"gamma_reg": args.gamma_reg}
+    s, hopper, surface, grid, model, phi0, solver = build_scene(
+        args.refine, viscosity=visc, headroom_cells=args.headroom)
     t_end = args.t_end or 1.1 * model.discharge_end_time
 
     def progress(t, series, wall):
@@ -96,7 +101,8 @@ def main(argv=None):
     after = t > reach + 1.0
     summary = {
         "scene": "6.1", "mesh": [grid.n_r, grid.n_z], "refine": args.refine,
-        "t_end_s": t_end, "settling_speed_m_s": args.settling_speed, "steps": res["n_steps"], "factorisations": res["n_factorisations"],
+        "t_end_s": t_end, "headroom_cells": args.headroom, "gamma_reg_1_s": solver.params.gamma_reg,
+        "linear_solver": solver.linear_solver, "ms_per_step": 1e3 * res["wall_time"] / res["n_steps"], "settling_speed_m_s": args.settling_speed, "steps": res["n_steps"], "factorisations": res["n_factorisations"],
         "wall_time_s": res["wall_time"],
         "channel_reaches_surface_model_s": reach,
         "outlet_volume_rate_rel_error_max": float(np.abs(res["outlet_volume_rate"] / Q - 1).max()),
@@ -118,7 +124,7 @@ def main(argv=None):
     }
     out = ROOT / "results" / "benchmarks"
     out.mkdir(parents=True, exist_ok=True)
-    tag = "" if args.refine == 1 else f"_x{args.refine}"
+    tag = ("" if args.refine == 1 else f"_x{args.refine}") + args.tag
     cols = ["t", "dt", "outlet_volume_rate", "outlet_material_rate", "stagnant_ratio",
             "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask", "inside",
             "discharged"]

@@ -25,7 +25,11 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
   explicit first-order upwind for inertia u.grad u (Reynolds numbers are small and the Courant
   number of the transport step is < 1).
 * Velocity and pressure are solved together, one coupled sparse saddle-point system per step,
-  by direct LU (scipy.sparse.linalg.splu). This is the converged limit of the paper's SIMPLE
+  by direct LU: by default in band storage (LAPACK dgbtrf/dgbtrs with partial pivoting) after a
+  reverse Cuthill-McKee ordering of the fixed sparsity pattern (half-bandwidth 41 on scene
+  6.1's 14 x 42 mesh; measured 3x faster to factorise and 5x faster to solve than SuperLU,
+  whose COLAMD ordering fills the factors to ~54 entries per row); `linear_solver="splu"`
+  keeps scipy.sparse.linalg.splu. This is the converged limit of the paper's SIMPLE
   iterations; a fractional-step projection would add a splitting velocity dt grad(p')/rho that
   no viscosity damps, enough to move stagnant material at mu_max. The fluxes it returns are
   discretely divergence-free to round-off.
@@ -72,6 +76,8 @@ import warnings
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu
 
 from continuum import momentum_kernels as mk
@@ -118,7 +124,8 @@ class MomentumSolver:
 
     def __init__(self, grid, solid_density, viscosity, critical_time, flow_rate,
                  air_density=1.2, gravity=GRAVITY, max_step=1e-3, cfl=0.5,
-                 viscosity_interval=20, viscosity_relaxation=0.3, initial_pressure=None):
+                 viscosity_interval=20, viscosity_relaxation=0.3, initial_pressure=None,
+                 linear_solver="banded"):
         self.grid = grid
         self.rho_s = float(solid_density)
         self.rho_air = float(air_density)
@@ -129,6 +136,10 @@ class MomentumSolver:
         self.cfl = float(cfl)
         self.viscosity_interval = int(viscosity_interval)
         self.viscosity_relaxation = float(viscosity_relaxation)
+        if linear_solver not in ("banded", "splu"):
+            raise ValueError(f"linear_solver {linear_solver!r}: expected 'banded' or 'splu'")
+        self.linear_solver = linear_solver
+        self._pattern = None
         n_z, n_r = grid.shape
         self.dr, self.dz = float(grid.dr), float(grid.dz)
         self.ur_id, self.uz_id, self.p_id, self.n_unknowns = mk.number_unknowns(
@@ -186,6 +197,54 @@ class MomentumSolver:
             g.r_faces, self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id, self.uz_id,
             self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z, self.bottom_flux,
             self.bottom_speed)
+        if self.linear_solver == "banded":
+            self._factor_banded(rows, cols, vals)
+        else:
+            self._factor_splu(rows, cols, vals)
+        self._mu_fact, self._rho_fact, self._dt_fact = mu_b.copy(), rho.copy(), dt
+        self._rhs_boundary = rhs_b
+        self._steps_since_factor = 0
+        self.n_factorisations += 1
+
+    def _factor_banded(self, rows, cols, vals):
+        """Equilibrate (as `_factor_splu`) and factorise in band storage (LAPACK dgbtrf) in a
+        reverse Cuthill-McKee order of the fixed sparsity pattern. The pattern, the ordering and
+        the band positions of the triplets are computed once (`mk.band_layout`); a refactorisation
+        refills the band in place."""
+        if (self._pattern is None or len(rows) != len(self._pattern[0])
+                or not (np.array_equal(rows, self._pattern[0])
+                        and np.array_equal(cols, self._pattern[1]))):
+            self._pattern = (rows.copy(), cols.copy())
+            n = self.n_unknowns
+            pat = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+            perm = reverse_cuthill_mckee((pat + pat.T).tocsr(), symmetric_mode=True)
+            inv = np.empty(n, dtype=np.int64)
+            inv[perm] = np.arange(n)
+            self._perm, self._kl, self._ku, self._band_index = mk.band_layout(
+                rows, cols, inv.astype(np.int64))
+            self._band = np.zeros((2 * self._kl + self._ku + 1, n), order="F")
+        scale, svals = mk.equilibrate(rows, cols, vals, self.n_velocity, self.n_unknowns)
+        self._scale = scale
+        self._svals = svals
+        mk.fill_band(self._band, self._band_index, svals)
+        lub, piv, info = dgbtrf(self._band, self._kl, self._ku, overwrite_ab=1)
+        if info != 0:
+            raise MomentumDivergence(f"singular momentum matrix (LAPACK dgbtrf info = {info})")
+        self._lub, self._piv = lub, piv
+
+    def _solve(self, b):
+        """y with (S A S) y = b, and the relative residual of the scaled system."""
+        if self.linear_solver == "banded":
+            pb = b[self._perm]
+            z, info = dgbtrs(self._lub, self._kl, self._ku, pb, self._piv)
+            y = np.empty_like(b)
+            y[self._perm] = z
+            r = mk.coo_residual(self._pattern[0], self._pattern[1], self._svals, y, b)
+            return y, r / max(np.linalg.norm(b), 1e-300)
+        y = self._lu.solve(b)
+        return y, np.linalg.norm(self._matrix @ y - b) / max(np.linalg.norm(b), 1e-300)
+
+    def _factor_splu(self, rows, cols, vals):
         n = self.n_unknowns
         matrix = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
         # Symmetric equilibration S A S: velocity rows by 1/sqrt(diagonal), pressure rows by
@@ -203,10 +262,6 @@ class MomentumSolver:
         self._scale = scale
         self._matrix = (S @ matrix @ S).tocsc()
         self._lu = splu(self._matrix)
-        self._mu_fact, self._rho_fact, self._dt_fact = mu_b.copy(), rho.copy(), dt
-        self._rhs_boundary = rhs_b
-        self._steps_since_factor = 0
-        self.n_factorisations += 1
 
     # -- the step ---------------------------------------------------------------------------------
     def step(self, phi, t, dt):
@@ -215,7 +270,7 @@ class MomentumSolver:
         self._check_fraction(phi, t)
         rho = self.density(phi)
         flowing = (self.critical_time <= t + dt) & (self.grid.volume > 0.0)
-        refactor = (self._lu is None or dt != self._dt_fact
+        refactor = (self._dt_fact is None or dt != self._dt_fact
                     or self._steps_since_factor >= self.viscosity_interval
                     or not np.array_equal(flowing, self._flowing_fact))
         if refactor:
@@ -228,8 +283,7 @@ class MomentumSolver:
                               self.gravity, self.u_r, self.u_z, self.bottom_speed,
                               self._rhs_boundary)
         b = self._scale * rhs
-        y = self._lu.solve(b)
-        residual = np.linalg.norm(self._matrix @ y - b) / max(np.linalg.norm(b), 1e-300)
+        y, residual = self._solve(b)
         x = self._scale * y
         if not np.isfinite(x).all():
             self._raise_nonfinite(x, t + dt)

@@ -317,10 +317,10 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                 if sb < bound:
                     bound, limit = sb, 1
             dt = _ladder(max_step, bound)
-            land = stop - t <= dt * (1.0 + 1e-9)
+            land = stop - t <= dt * (1.0 + 1e-6)
             if land:
                 limit = 3
-                if abs(stop - t - dt) > 1e-9 * dt:     # else: keep dt (same matrix), snap t
+                if stop - t < dt * (1.0 - 1e-9):       # else: keep dt (same matrix), snap t
                     dt = stop - t
             try:
                 F_r, F_z, u_r, u_z, p, mu_b, st = solver.step(phi, t, dt)

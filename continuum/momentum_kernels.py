@@ -386,3 +386,70 @@ def cfl_time_step(F_r, F_z, volume, cfl):
             if rate > worst:
                 worst = rate
     return cfl / worst if worst > 0.0 else np.inf
+
+
+@njit(cache=True)
+def equilibrate(rows, cols, vals, n_velocity, n):
+    """Symmetric equilibration S A S of the coupled matrix given as triplets (duplicates add):
+    velocity rows by 1/sqrt(|diagonal|), pressure rows by 1/sqrt of the diagonal of the Schur
+    complement D diag(A_uu)^-1 D^T. Returns (scale (n,), scaled triplet values)."""
+    diag = np.zeros(n)
+    for k in range(len(rows)):
+        if rows[k] == cols[k]:
+            diag[rows[k]] += vals[k]
+    scale = np.ones(n)
+    schur = np.zeros(n)
+    for k in range(len(rows)):
+        r, c = rows[k], cols[k]
+        if r >= n_velocity and c < n_velocity:
+            schur[r] += vals[k] * vals[k] / abs(diag[c])
+    for i in range(n):
+        if i < n_velocity:
+            scale[i] = 1.0 / np.sqrt(abs(diag[i]))
+        else:
+            scale[i] = 1.0 / np.sqrt(max(schur[i], 1e-300))
+    out = np.empty(len(vals))
+    for k in range(len(rows)):
+        out[k] = vals[k] * scale[rows[k]] * scale[cols[k]]
+    return scale, out
+
+
+@njit(cache=True)
+def band_layout(rows, cols, inverse_perm):
+    """Band storage of a fixed pattern under the ordering new = inverse_perm[old]: returns
+    (perm (new -> old), kl, ku, flat index of each triplet into the (2 kl + ku + 1, n) band
+    array in Fortran order, as LAPACK dgbtrf expects: ab[kl + ku + i - j, j] = A[i, j])."""
+    n = len(inverse_perm)
+    kl = 0
+    ku = 0
+    for k in range(len(rows)):
+        d = inverse_perm[rows[k]] - inverse_perm[cols[k]]
+        kl = max(kl, d)
+        ku = max(ku, -d)
+    ld = 2 * kl + ku + 1
+    index = np.empty(len(rows), dtype=np.int64)
+    for k in range(len(rows)):
+        i, j = inverse_perm[rows[k]], inverse_perm[cols[k]]
+        index[k] = (kl + ku + i - j) + ld * j
+    perm = np.empty(n, dtype=np.int64)
+    for old in range(n):
+        perm[inverse_perm[old]] = old
+    return perm, kl, ku, index
+
+
+@njit(cache=True)
+def fill_band(band, index, vals):
+    """Zero the band array (Fortran order) and add the triplet values at their positions."""
+    flat = band.T.ravel()     # Fortran-ordered (ld, n) -> C-ordered (n, ld) view, same memory
+    flat[:] = 0.0
+    for k in range(len(vals)):
+        flat[index[k]] += vals[k]
+
+
+@njit(cache=True)
+def coo_residual(rows, cols, vals, y, b):
+    """|| A y - b ||_2 for A given as triplets."""
+    r = -b.copy()
+    for k in range(len(rows)):
+        r[rows[k]] += vals[k] * y[cols[k]]
+    return np.sqrt(np.sum(r * r))
