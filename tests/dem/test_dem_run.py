@@ -91,3 +91,37 @@ def test_bad_material_fails_before_any_work(tmp_path):
     with pytest.raises(Exception, match=r"species\[1\]\.diameter_m = -0.0026"):
         run_cell(bad, tmp_path / "out" / "trajectory.h5", size="quick")
     assert not (tmp_path / "out").exists()
+
+
+def _processes_in(directory):
+    """PIDs whose working directory lies under `directory` (Linux /proc)."""
+    pids = []
+    for proc in Path("/proc").iterdir():
+        try:
+            if proc.name.isdigit() and str(Path(proc / "cwd").resolve()).startswith(str(directory)):
+                pids.append(int(proc.name))
+        except OSError:
+            continue
+    return pids
+
+
+def test_sigterm_stops_liggghts_and_cleans_up(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "trajectory.h5"
+    job = subprocess.Popen([sys.executable, "-m", "dem", str(MATERIALS / "polypropylene.yaml"), str(out),
+                            "--size", "quick", "--procs", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and not any(p.name.startswith(".trajectory") for p in tmp_path.iterdir()):
+        time.sleep(0.2)
+    while time.time() < deadline and not _processes_in(tmp_path):
+        time.sleep(0.2)  # LIGGGHTS running in the scratch directory
+    assert _processes_in(tmp_path), "LIGGGHTS did not start"
+    job.send_signal(signal.SIGTERM)
+    assert job.wait(timeout=30) == 128 + signal.SIGTERM
+    time.sleep(1.0)
+    assert _processes_in(tmp_path) == []
+    assert list(tmp_path.iterdir()) == []
