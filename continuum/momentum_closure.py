@@ -26,7 +26,10 @@ One step t -> t + dt:
    own velocities (`momentum_kernels.strain_rate`, the field its viscosity law uses). The
    fluxes are per unit of bulk material (the paper's eq 1 in a full cell); a face carries them
    on its material part, times the smaller fill fraction M/V of its two cells, so that a
-   partly filled cell at the interface is not drained faster than it holds material;
+   partly filled cell at the interface is not drained faster than it holds material. Cells
+   with M/V < SEGREGATION_MIN_FILL (1e-3: crumbs of material diffused into the air, whose
+   species volumes are round-off of either sign and whose compositions m/M are meaningless)
+   take no segregation flux;
 4. compaction (`settle_species`): in flowing cells solids fall into a partly filled cell below
    at the hindered-settling rate v A phi_up (1 - phi_low / phi_fill) dt, carrying the upper
    cell's composition; air is displaced upwards. See "Why compaction" below.
@@ -57,6 +60,28 @@ the grid full; where the flow lifts the surface (the stagnant annulus creeps, th
 bulges at the channel edge) that material would leave through the open top. `mesh.headroom_cells`
 rows of air above the domain (same dz, wall extended) keep it inside.
 
+Scene 6.1 misses and why (diagnosed from snapshots of the 14 x 42 run, 220 s; numbers in
+results/benchmarks/flow_scene_6_1.json):
+* Outlet solids rate after ~205 s (0.75 Q from 230 s). The bulk is incompressible and the outlet
+  pulls a fixed *bulk* rate Q; whether it is air or solids is decided by the resistance of the
+  paths into the outlet. Late in the discharge the momentum crater is steeper than the repose
+  angle near the outlet (its apex runs ahead of the stagnant model's: at 200 s the axis is
+  empty down to ~0.13 m against the model's 0.20 m), so a diluted axis column (phi/phi_max
+  0.1-0.4 over rows 4-8) joins the crater's air to the outlet. Air in that column has
+  mu ~ 0.1-1 Pa s; the material around the channel base flows at 10^2-10^3.4 Pa s (p ~ 0.3-1 kPa
+  at low strain rate, held by gamma_reg), so the outlet draws air down the axis instead of solids
+  from the slopes. Compaction (0.2 m/s) refills the column too slowly against a bulk moving down
+  at 0.05-0.2 m/s there. The kinematic closure avoids this by construction (avalanche to the
+  channel top); a solids-controlled outlet (bulk outflow raised to keep phi_out u A = phi_fill Q)
+  or a surface avalanche for flowing cells above the repose line would be the candidate fixes;
+  neither is done here.
+* Stagnant speed in the transition band (2.2e-3 of the outlet speed at 4.5 s): the
+  cell-centred speed of a band cell averages in the face it shares with the flowing zone; outside
+  the band the ratio stays below 6e-4.
+* Width at 0.47 m: the flowing region is the T_c <= t region of the stagnant-zone model, so the
+  velocity-defined width follows T_c up to one cell (0.023 m of a 0.25-0.35 m width, 7-9%); the
+  largest errors are at the steps where a ring of cells crosses T_c.
+
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume that stays negative after 64 transport sub-steps raises
 `SolverError` naming the time, the cell and the quantity; nothing is returned.
@@ -81,6 +106,7 @@ from continuum.viscosity import ViscosityParams
 
 DEFAULT_MAX_STEP = 1e-3          # s, the paper's largest step
 POSITIVITY_TOLERANCE = 1e-13     # relative to the largest cell volume: round-off
+SEGREGATION_MIN_FILL = 1e-3     # M / V below which a cell takes no segregation flux (air crumbs)
 MAX_SUBSTEP_HALVINGS = 6         # transport sub-steps up to 2^6 per momentum step
 PROGRESS_TICKS = 50
 LIMITS = ("courant", "segregation", "max_step", "end")
@@ -200,7 +226,7 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
         for j in range(n_z):
             for i in range(n_r):
                 if M[j, i] > 0.0:
-                    active[j, i] = flowing[j, i]
+                    active[j, i] = flowing[j, i] and M[j, i] >= SEGREGATION_MIN_FILL * volume[j, i]
                     for k in range(n_k):
                         c[k, j, i] = m[k, j, i] / M[j, i]
         J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)

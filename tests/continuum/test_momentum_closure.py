@@ -134,3 +134,22 @@ def test_divergence_raises_solver_error_naming_time_and_cell():
     solver.u_z[5, 1] = np.nan
     with pytest.raises(SolverError, match=r"t = 0.001 s: u_[rz] is not finite at \(j=\d+, i=\d+\)"):
         simulate_momentum(case, grid, model, None, 0.01, solver=solver)
+
+
+@pytest.mark.slow
+def test_scene_6_2_full_discharge_conserves_species():
+    """Scene 6.2 on the paper's 14 x 20 mesh (+4 air rows) with the paper's coefficients, to the
+    end of the stagnant-zone model's discharge (about a minute on one core)."""
+    case = load_case(f"{CASES}/flat_binary_6_2.yaml", {"mesh.headroom_cells": 4})
+    grid = build_momentum_grid(case)
+    model = build_model(case)
+    res = simulate_momentum(case, grid, model, scene_coefficients(case),
+                            model.discharge_end_time, (10.0, 30.0))
+    initial, final, out, lost = balance(res)
+    assert np.all(np.abs(initial - final - out - lost) / initial < 1e-10)
+    assert lost.sum() < 1e-6 * initial.sum()
+    assert res.stats["species_phi_mismatch"] < 1e-10
+    dt = np.diff(np.concatenate([[0.0], res.times]))
+    rate = res.outlet_volume.sum(axis=1) / dt
+    early = res.times < 5.0
+    assert np.allclose(rate[early], case.flow_rate, rtol=1e-2)
