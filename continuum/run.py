@@ -14,11 +14,12 @@ import numpy as np
 
 import json
 
-from continuum.case import CaseError, load_case
+from continuum.case import load_case
 from continuum.coefficients_source import scene_coefficients
 from continuum.discharge import simulate_kinematic
 from continuum.field_export import write_xdmf
 from continuum.grid import build_grid
+from continuum.momentum_closure import build_momentum_grid, simulate_momentum
 from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
                               segregation_index, weight_fractions)
 from continuum.output import write_result, write_summary
@@ -105,15 +106,27 @@ def grid_group(grid):
 
 
 def needs_transport(case):
-    """Species equations run only for mixtures; a single-size scene's outlet stream is the
-    stagnant-zone model's discharge (Q until the end) and needs no transport."""
-    return len(case.species) > 1
+    """Species equations run for mixtures. With the kinematic closure a single-size scene's
+    outlet stream is the stagnant-zone model's discharge (Q until the end) and needs no
+    transport; with the momentum closure the flow itself is computed, so it always runs."""
+    return len(case.species) > 1 or case.params["physics"]["flow_closure"] == "momentum"
+
+
+def scene_grid(case):
+    """The grid of a scene: the case's mesh; the momentum closure adds its air headroom rows."""
+    if case.params["physics"]["flow_closure"] == "momentum":
+        return build_momentum_grid(case)
+    n_r, n_z = case.mesh_shape
+    return build_grid(case.hopper, case.surface, n_r, n_z)
 
 
 def discharge_results(case, grid, model, coefficients, snapshot_times, progress=None):
-    """Run the species transport and sample the outlet. Returns (groups, summary)."""
+    """Run the flow closure with the species transport and sample the outlet.
+    Returns (groups, summary)."""
     end_time = case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
-    run = simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times, progress)
+    closure = case.params["physics"]["flow_closure"]
+    simulate = simulate_momentum if closure == "momentum" else simulate_kinematic
+    run = simulate(case, grid, model, coefficients, end_time, snapshot_times, progress)
     rho = case.params["mixture"]["solid_density_kg_m3"] * case.fill_solids_fraction
     edges, mass, rate = sample_outlet(run.times, run.outlet_volume, end_time,
                                       case.params["report"]["n_times"] - 1, rho)
@@ -126,13 +139,12 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
     fill_w = initial / initial.sum()
     retained_w = final / final.sum() if final.sum() > 0 else np.full(len(names), np.nan)
     snaps = {}
+    units = {"composition": "1", "material_fraction": "1", "flowing": "1", "u_r": "m s-1",
+             "u_z": "m s-1", "strain_rate": "s-1", "p": "Pa", "mu": "Pa s", "phi": "1"}
     for k, (t, snap) in enumerate(sorted(run.snapshots.items())):
-        snaps[f"{k:03d}"] = {"time_s": t,
-                             "composition": (snap["composition"], "1"),
-                             "material_fraction": (snap["material_fraction"], "1"),
-                             "flowing": (snap["flowing"].astype(np.int8), "1"),
-                             "u_r": (snap["u_r"], "m s-1"), "u_z": (snap["u_z"], "m s-1"),
-                             "strain_rate": (snap["strain_rate"], "s-1")}
+        snaps[f"{k:03d}"] = {"time_s": t, **{
+            name: (value.astype(np.int8) if value.dtype == bool else value, units.get(name, "1"))
+            for name, value in snap.items()}}
     groups = {
         "outlet": {
             "species": np.array([n.encode() for n in names]),
@@ -147,13 +159,15 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
             "final_fields": {"species_volume": (run.final, "m3")},
         },
         "snapshots": snaps,
-        "solver": {"statistics_json": json.dumps(run.stats), "closure": "kinematic"},
+        "solver": {"statistics_json": json.dumps(run.stats, default=float), "closure": closure},
         "coefficients": {"diffusion": (coefficients.diffusion, coefficients.provenance["units"]),
                          "shear_segregation": (coefficients.shear_segregation, coefficients.provenance["units"]),
                          "percolation": (coefficients.percolation, coefficients.provenance["units"]),
                          "provenance_json": json.dumps(coefficients.provenance)},
     }
-    conservation = np.abs(initial - final - out) / initial
+    # material the momentum flow pushes out through the open top is counted, not hidden
+    lost = np.asarray(run.stats.get("lost_through_top_m3", np.zeros(len(names))), float)
+    conservation = np.abs(initial - final - out - lost) / initial
     summary = {
         "outlet_crossing_times_s": crossing_times(centres, w, names),
         "outlet_composition_at_discharged_mass_quartiles": quartile_compositions(mass, names),
@@ -164,6 +178,7 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
         "retained_mass_kg": float(final.sum() * rho),
         "outlet_segregation_index": segregation_index(mass, fill_w),
         "species_conservation_max_relative_error": float(conservation.max()),
+        "lost_through_top_mass_kg": float(lost.sum() * rho),
         "solver_steps": run.stats["steps"],
         "solver_step_limited_by": run.stats["step_limited_by"],
         "transport_wall_time_s": run.stats["wall_time_s"],
@@ -181,13 +196,9 @@ def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_
     """Run a scene end to end and write its results. Returns the summary dict."""
     start = time.perf_counter()
     case = load_case(case_path, overrides)
-    if case.params["physics"]["flow_closure"] != "kinematic":
-        raise CaseError(f"{case.source}: physics.flow_closure = "
-                        f"{case.params['physics']['flow_closure']!r} is not available in this "
-                        f"version; allowed: 'kinematic'")
     coefficients = scene_coefficients(case, coefficient_file) if needs_transport(case) else None
-    n_r, n_z = case.mesh_shape
-    grid = build_grid(case.hopper, case.surface, n_r, n_z)
+    grid = scene_grid(case)
+    n_z, n_r = grid.shape
     model = build_model(case)
     groups, summary = stagnant_results(case, grid, model)
     groups.update(grid_group(grid))

@@ -34,3 +34,22 @@ def test_run_writes_complete_self_describing_results(tmp_path):
         assert len(f["snapshots"]) == 10
         assert json.loads(f["solver"].attrs["statistics_json"])["steps"] > 0
         assert json.loads(f["coefficients"].attrs["provenance_json"])["mode"] == "paper"
+
+
+def test_momentum_closure_runs_through_the_same_pipeline(tmp_path):
+    out = tmp_path / "m.h5"
+    proc = subprocess.run([sys.executable, "-m", "continuum", "run", str(scene_path("flat_binary_6_2")),
+                           "--out", str(out), "--quiet", "--set", "physics.flow_closure=momentum",
+                           "--set", "time.end_time_s=1.0", "--set", "report.boundary_times_s=[0.5, 1.0]",
+                           "--set", "mesh.headroom_cells=2"],
+                          cwd=REPO, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["flow_closure"] == "momentum"
+    assert summary["species_conservation_max_relative_error"] < 1e-10
+    assert summary["lost_through_top_mass_kg"] < 1e-6 * summary["retained_mass_kg"]
+    with h5py.File(out) as f:
+        assert f["solver"].attrs["closure"] == "momentum"
+        snap = f["snapshots/000"]
+        assert {"p", "mu", "u_r", "u_z", "composition"} <= set(snap)
+        assert f["snapshots/000/p"].attrs["unit"] == "Pa"
