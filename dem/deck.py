@@ -48,13 +48,15 @@ THERMO_LINES = 40        # thermo output lines per run phase, roughly
 # the core grains decays to 1/e in 0.038-0.046 strain units for lytag_binary and 0.072-0.077 for
 # polypropylene (measured on the default cells at 20 1/s, y and z components, dumped every 0.002),
 # so the plain cell is dumped every 0.003: 1/13 to 1/25 of the decay time, for Green-Kubo
-# integrals. 12 strain units of sample: with 8, lytag_ternary's core rate still differed by 11 %
-# between the halves. The variant cells serve direct drift measurements (mean displacement of each
+# integrals. 12 strain units of sample after 20 of shearing: after only 5, the core rate of the
+# default cells still drifted while the wall zones settled (lytag_ternary 26.8 -> 22.2 1/s,
+# lytag_binary 19.9 -> 12.8 1/s between the sample halves); after 20, lytag_ternary's halves
+# agree within 1.2 % and its core profile is linear within 0.6 % (measured, serial). The variant cells serve direct drift measurements (mean displacement of each
 # species over many strain units), which need long runs but not the short-time correlation: they
 # are dumped every 0.02 and sampled for 40 strain units.
 SIZES = {
     "default": {
-        "shear": {"steady_strain": 5.0, "sample_strain": 12.0, "dump_strain": 0.003},
+        "shear": {"steady_strain": 20.0, "sample_strain": 12.0, "dump_strain": 0.003},
         "variant": {"steady_strain": 5.0, "sample_strain": 40.0, "dump_strain": 0.02},
     },
     # quick: for tests of the machinery, not for coefficients (the short-time correlation is not
