@@ -61,8 +61,8 @@ class Hopper:
     def height_of_wall_radius(self, r):
         """Lowest z at which the wall radius exceeds r (inverse of R(z)), m; inf where r >= R_cyl."""
         r = np.asarray(r, dtype=float)
-        if self.cone_height == 0.0:
-            z = np.zeros_like(r)
+        if self.cone_height == 0.0 or self.cone_bottom_radius >= self.cylinder_radius:
+            z = np.zeros_like(r)     # flat bottom, or a "cone" with vertical walls
         else:
             span = self.cylinder_radius - self.cone_bottom_radius
             z = self.cone_height * np.clip((r - self.cone_bottom_radius) / span, 0.0, 1.0)
