@@ -14,6 +14,12 @@ from continuum.kinematic import channel_fluxes, channel_top, material_at, source
 from continuum.segregation import GAMMA_DOT_FLOOR, segregation_fluxes_into, strain_rate
 from continuum.transport import compositions_into, species_step_into
 
+# A cell takes part in segregation only while it holds more material than this fraction of the
+# largest cell: below it the species volumes are round-off (the positivity tolerance is 1e-13)
+# and their ratios m_k / M, the compositions, are meaningless (a cell emptied by the crater to
+# 1e-15 of its volume was seen with compositions of +-100, which drove the segregation fluxes).
+SEGREGATION_MIN_MATERIAL = 1e-9
+
 # step-limit codes recorded per step
 LIMITS = ("courant", "positivity", "apex", "segregation", "max_step", "end")
 COURANT, POSITIVITY, APEX, SEGREGATION, MAX_STEP, END = range(6)
@@ -78,6 +84,7 @@ def advance(m, M, t, dt, t_stop,
     F_r = np.zeros((n_z, n_r + 1))
     F_z = np.zeros((n_z + 1, n_r))
     vol_max = volume.max()
+    min_material = SEGREGATION_MIN_MATERIAL * vol_max
     h = min(dr, dz)
     gamma_max = 1.0
     while t < t_stop * (1.0 - 1e-12):
@@ -100,6 +107,8 @@ def advance(m, M, t, dt, t_stop,
         ok = False
         for attempt in range(60):
             t_new = t + dt
+            if t_new <= t:                  # the step fell below the round-off of t: no progress
+                break
             M_new = material_at(crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table),
                                 full, apex_lo, apex_hi, table)
             S_total = 0.0
@@ -132,7 +141,8 @@ def advance(m, M, t, dt, t_stop,
             if segregating:
                 for j in range(n_z):
                     for i in range(n_r):
-                        active[j, i] = flowing[j, i] and M[j, i] > 0.0 and M_new[j, i] > 0.0
+                        active[j, i] = (flowing[j, i] and M[j, i] > min_material
+                                        and M_new[j, i] > min_material)
                 gamma = strain_rate(F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing)
                 gamma_max = max(gamma.max(), 1.0)
                 segregation_fluxes_into(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled,

@@ -1,0 +1,212 @@
+"""Stability stress matrix for the kinematic closure (issue 7 item 5).
+
+Each case is a paper scene with overrides pushed past the paper's settings: time steps up to and
+beyond the Courant limit (time.cfl up to 1, a forced time.max_step_s far above the stable step),
+coefficients 100x the paper's, meshes up to 8x, tall-narrow and wide-shallow hoppers, steep and
+shallow cones, an outlet nearly as wide as the hopper. A case passes when it either
+
+- runs the full discharge with bounded fields: every species volume >= -1e-13 of the largest
+  cell (round-off), compositions in [0, 1] (to 1e-12) in every cell holding more than 1e-9 of
+  its volume (a cell emptied to round-off, ~1e-20 of its volume, has a composition that is
+  round-off over round-off), no cell holding more material than the fill put in it (to 1e-9
+  of the largest cell: the kinematic closure only takes material away; this is also the
+  solids-fraction bound, phi_fill M / V <= the cell's initial value), and each species conserved
+  (initial = left + discharged) to 1e-10 relative; or
+- is refused with a clear message (CaseError at validation, SolverError from the time loop).
+
+Anything else (an exception of another kind, a NaN, a bound violated) is a failure. Writes
+results/benchmarks/stress.csv and stress.md with outcome, conservation error, smallest species
+volume, steps, step limits and wall time, and versions, CPU, threads and date.
+
+    .venv/bin/python benchmarks/stress_matrix.py [--only NAME ...] [--skip-long]
+"""
+
+import argparse
+import csv
+import datetime
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from continuum.case import CaseError, load_case  # noqa: E402
+from continuum.coefficients_source import scene_coefficients  # noqa: E402
+from continuum.discharge import SolverError, simulate_kinematic  # noqa: E402
+from continuum.grid import build_grid  # noqa: E402
+from continuum.run import build_model  # noqa: E402
+
+OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
+OUT_MD = REPO / "results" / "benchmarks" / "stress.md"
+CONSERVATION_TOL = 1e-10     # relative, per species
+NEGATIVE_TOL = 1e-13         # of the largest cell volume (the solver's positivity tolerance)
+HOLDS_MATERIAL = 1e-9        # material fraction above which a cell's composition is checked
+GAIN_TOL = 1e-9              # of the largest cell: material a cell may gain over its fill (drift)
+
+B62, B63 = "flat_binary_6_2", "conical_ternary_6_3"
+P62 = {"physics.diffusion_m2_s": [4.0e-8, 1.0e-8], "physics.shear_segregation_m2_s": [1.0e-6, 1.0e-7],
+       "physics.percolation_m2_s": [0.0, 1.0e-10]}
+P63 = {"physics.diffusion_m2_s": [2.0e-8, 1.0e-10, 1.0e-8],
+       "physics.shear_segregation_m2_s": [1.0e-6, 1.0e-10, 1.0e-7],
+       "physics.percolation_m2_s": [0.0, 0.0, 1.0e-10]}
+
+
+def times100(paper):
+    return {k: [100.0 * x for x in v] for k, v in paper.items()}
+
+
+# (name, scene, overrides, long): long cases take minutes and are left out with --skip-long
+CASES = [
+    ("6.2 paper settings", B62, {}, False),
+    ("6.2 cfl 0.9", B62, {"time.cfl": 0.9}, False),
+    ("6.2 cfl 1.0", B62, {"time.cfl": 1.0}, False),
+    ("6.2 cfl 1.0, max_step 1 s", B62, {"time.cfl": 1.0, "time.max_step_s": 1.0}, False),
+    ("6.2 max_step 10 s (schema max)", B62, {"time.max_step_s": 10.0}, False),
+    ("6.2 cfl 1.5 (beyond the limit)", B62, {"time.cfl": 1.5}, False),
+    ("6.2 coefficients x100", B62, times100(P62), False),
+    ("6.2 coefficients x100, cfl 1.0", B62, {**times100(P62), "time.cfl": 1.0}, False),
+    ("6.2 mesh 2x", B62, {"mesh.refinement": 2}, False),
+    ("6.2 mesh 4x", B62, {"mesh.refinement": 4}, False),
+    ("6.2 mesh 8x", B62, {"mesh.refinement": 8}, True),
+    ("6.2 mesh 4x, coefficients x100", B62, {**times100(P62), "mesh.refinement": 4}, True),
+    ("tall-narrow (6.2 mixture, 0.15 x 1.5 m, outlet 0.03 m)", B62,
+     {"geometry.cylinder_diameter_m": 0.15, "geometry.cylinder_height_m": 1.5,
+      "geometry.outlet_diameter_m": 0.03, "discharge.flow_rate_m3_s": 2.0e-4,
+      "mesh.n_r": 8, "mesh.n_z": 80}, False),
+    ("wide-shallow (6.2 mixture, 2.0 x 0.3 m)", B62,
+     {"geometry.cylinder_diameter_m": 2.0, "geometry.cylinder_height_m": 0.3,
+      "mesh.n_r": 50, "mesh.n_z": 8}, False),
+    ("outlet 0.50 m in a 0.55 m hopper", B62, {"geometry.outlet_diameter_m": 0.50}, False),
+    ("outlet 0.54 m in a 0.55 m hopper", B62, {"geometry.outlet_diameter_m": 0.54}, False),
+    ("6.3 paper settings", B63, {}, False),
+    ("6.3 cfl 1.0, max_step 1 s", B63, {"time.cfl": 1.0, "time.max_step_s": 1.0}, False),
+    ("6.3 coefficients x100", B63, times100(P63), False),
+    ("6.3 mesh 2x", B63, {"mesh.refinement": 2}, True),
+    ("steep cone (6.3, cone 2.0 m, half-angle 10 deg)", B63,
+     {"geometry.cone_height_m": 2.0, "mesh.n_z": 120}, False),
+    ("shallow cone (6.3, cone 0.1 m, half-angle 74 deg)", B63,
+     {"geometry.cone_height_m": 0.1, "mesh.n_z": 40}, False),
+    ("6.3 outlet 0.7 m in a 0.8 m hopper", B63, {"geometry.outlet_diameter_m": 0.70}, False),
+]
+
+
+def environment():
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"date": datetime.date.today().isoformat(), "cpu": cpu,
+            "numba_threads": numba.config.NUMBA_NUM_THREADS, "numpy": np.__version__,
+            "numba": numba.__version__, "python": platform.python_version()}
+
+
+def check_bounds(case, grid, res):
+    """Problems with a finished run (empty list when bounded and conserving), and its numbers."""
+    problems = []
+    vol_max = grid.volume.max()
+    initial = res.initial.sum(axis=(1, 2))
+    left = res.final.sum(axis=(1, 2))
+    out = res.outlet_volume.sum(axis=0)
+    cons = float(np.max(np.abs(initial - left - out) / initial))
+    finite = bool(np.isfinite(res.final).all() and np.isfinite(res.outlet_volume).all())
+    m_min = float(res.final.min()) if finite else float("nan")
+    if not finite:
+        problems.append("non-finite species volumes")
+    if not cons <= CONSERVATION_TOL:
+        problems.append(f"species conservation error {cons:.3g} > {CONSERVATION_TOL:g}")
+    if not m_min >= -NEGATIVE_TOL * vol_max:
+        problems.append(f"negative species volume {m_min:.3g} m3")
+    M = res.final.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        holds = M > HOLDS_MATERIAL * grid.volume
+        c = res.final / np.where(holds, M, np.nan)[None]
+    gain = float(np.max(M - res.initial.sum(axis=0)))
+    if gain > GAIN_TOL * vol_max:
+        problems.append(f"a cell holds {gain:.3g} m3 more material than the fill put in it")
+    if np.nanmin(c, initial=0.0) < -1e-12 or np.nanmax(c, initial=0.0) > 1 + 1e-12:
+        problems.append("composition outside [0, 1]")
+    discharged = float(out.sum())
+    return problems, cons, m_min, discharged
+
+
+def run_case(scene, overrides):
+    """One stress run. Returns a dict: outcome ('ok', 'refused', 'FAILED'), message and numbers."""
+    start = time.perf_counter()
+    row = {"outcome": "", "message": "", "conservation_error": "", "min_species_volume_m3": "",
+           "discharged_fraction_of_model": "", "steps": "", "step_limited_by": "", "wall_time_s": ""}
+    try:
+        case = load_case(REPO / "cases" / f"{scene}.yaml", overrides)
+        grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
+        model = build_model(case)
+        end = case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
+        res = simulate_kinematic(case, grid, model, scene_coefficients(case), end)
+    except (CaseError, SolverError) as err:
+        row.update(outcome="refused", message=f"{type(err).__name__}: {err}")
+    except Exception as err:   # anything else is a failure of the solver, recorded as such
+        row.update(outcome="FAILED", message=f"{type(err).__name__}: {err}")
+    else:
+        problems, cons, m_min, discharged = check_bounds(case, grid, res)
+        row.update(outcome="FAILED" if problems else "ok", message="; ".join(problems),
+                   conservation_error=cons, min_species_volume_m3=m_min,
+                   discharged_fraction_of_model=discharged / model.end_vacated,
+                   steps=res.stats["steps"],
+                   step_limited_by=json.dumps({k: v for k, v in res.stats["step_limited_by"].items() if v}))
+    row["wall_time_s"] = round(time.perf_counter() - start, 3)
+    return row
+
+
+def markdown(rows, env):
+    lines = [f"Kinematic-closure stress matrix ({env['date']}, {env['cpu']}, numba {env['numba']} "
+             f"with {env['numba_threads']} threads, numpy {env['numpy']}, Python {env['python']}). "
+             "`benchmarks/stress_matrix.py`; pass = bounded, conserving run or a clear refusal.", "",
+             "| case | outcome | conservation error | min species volume (m³) | steps | wall (s) | note |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        fmt = lambda x: f"{x:.2g}" if isinstance(x, float) else str(x)
+        lines.append(f"| {r['case']} | {r['outcome']} | {fmt(r['conservation_error'])} | "
+                     f"{fmt(r['min_species_volume_m3'])} | {r['steps']} | {r['wall_time_s']} | "
+                     f"{r['message'] or r['step_limited_by']} |")
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="+", help="run only the cases whose name starts with one of these")
+    ap.add_argument("--skip-long", action="store_true", help="leave out the cases that take minutes")
+    args = ap.parse_args()
+    env = environment()
+    run_case(B62, {"time.end_time_s": 1.0})   # compile
+    rows = []
+    for name, scene, overrides, long in CASES:
+        if args.skip_long and long:
+            continue
+        if args.only and not any(name.startswith(o) for o in args.only):
+            continue
+        row = {"case": name, "scene": scene, "overrides": json.dumps(overrides), **run_case(scene, overrides), **env}
+        rows.append(row)
+        print({k: row[k] for k in ("case", "outcome", "message", "conservation_error", "steps", "wall_time_s")},
+              flush=True)
+    OUT_CSV.parent.mkdir(parents=True, exist_ok=True)
+    with open(OUT_CSV, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    OUT_MD.write_text(markdown(rows, env))
+    bad = [r["case"] for r in rows if r["outcome"] == "FAILED"]
+    if bad:
+        print("FAILED:", bad)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
