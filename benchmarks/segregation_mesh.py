@@ -17,6 +17,8 @@ at 10%, 50% and 90% of the discharge; microseconds per call and the share of the
 step of the whole run. Writes results/benchmarks/segregation_mesh_kernels.csv.
 
     .venv/bin/python benchmarks/segregation_mesh.py [--scenes flat_binary_6_2 ...] [--levels 1 2 4 8] [--repeats 3]
+(rows of scenes not run are kept in the CSV: `--scenes flat_binary_6_2 --levels 1 2 4 8`, then
+`--scenes conical_ternary_6_3 --levels 1 2 4`.)
     .venv/bin/python benchmarks/segregation_mesh.py --kernels [--scenes ...] [--levels 1 4]
 """
 
@@ -41,8 +43,8 @@ from continuum.grid import build_grid
 from continuum.kinematic import channel_fluxes, channel_top, material_at, source_weights
 from continuum.outlet import sample_outlet, weight_fractions
 from continuum.run import build_model
-from continuum.segregation import segregation_fluxes, strain_rate
-from continuum.transport import species_step
+from continuum.segregation import segregation_fluxes, segregation_fluxes_into, strain_rate
+from continuum.transport import compositions_into, species_step_into
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "results" / "benchmarks" / "segregation_mesh.csv"
@@ -133,18 +135,28 @@ def _rep_strain_rate(n, F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing):
 
 @njit
 def _rep_segregation(n, c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled):
+    J_r = np.zeros((c.shape[0], c.shape[1], c.shape[2] + 1))
+    J_z = np.zeros((c.shape[0], c.shape[1] + 1, c.shape[2]))
+    lng = np.zeros(gamma.shape)
     s = 0.0
     for _ in range(n):
-        J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
+        segregation_fluxes_into(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled, J_r, J_z, lng)
         s += J_r[0, 0, 0]
     return s
 
 
 @njit
-def _rep_species_step(n, m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
+def _rep_species_step(n, m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt, rows):
+    """compositions_into + species_step_into, as the loop calls them (work arrays owned here)."""
+    n_k, n_z, n_r = m.shape
+    c, has = np.zeros(m.shape), np.zeros((n_z, n_r), dtype=np.bool_)
+    c_r, c_z = np.zeros((n_k, n_z, n_r + 1)), np.zeros((n_k, n_z + 1, n_r))
+    m_new, out, arrivals = np.zeros(m.shape), np.zeros(n_k), np.zeros(n_k)
     s = 0.0
     for _ in range(n):
-        m_new, out = species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt)
+        compositions_into(m, M, c, has)
+        species_step_into(m, c, has, loss, F_r, F_z, J_r, J_z, target, weights, dt, rows,
+                          c_r, c_z, m_new, out, arrivals)
         s += out[0]
     return s
 
@@ -179,9 +191,9 @@ def kernel_profile(name, level, env):
     model = build_model(case)
     co = scene_coefficients(case)
     end = 1.05 * model.discharge_end_time
-    simulate_kinematic(case, grid, model, co, end)     # compile
+    simulate_kinematic(case, grid, model, co, min(end, 1.0))     # compile
     walls = []
-    for _ in range(3):
+    for _ in range(2):
         res = simulate_kinematic(case, grid, model, co, end)
         walls.append(res.stats["wall_time_s"])
     per_step = statistics.median(walls) / res.stats["steps"]
@@ -206,6 +218,8 @@ def kernel_profile(name, level, env):
         flowing = (tc <= t + dt) & (M_new > 0.0) & channel_cell
         flowing[0] |= (grid.outlet_area > 0.0) & (M_new[0] > 0.0)
         target = channel_top(M_new, tables.full, flowing)
+        moving = flowing | (loss > 0.0)
+        rows = max(int(np.nonzero(moving.any(axis=1))[0].max()) + 1 if moving.any() else 0, target + 1)
         weights = source_weights(target, flowing, grid.volume)
         F_r, F_z = channel_fluxes(loss.sum(), target, weights, flowing, grid.r_faces, grid.z_faces,
                                   grid.outlet_area, case.B, z_v)
@@ -228,14 +242,15 @@ def kernel_profile(name, level, env):
             "segregation_fluxes": _time_per_call(_rep_segregation, c, gamma, active, grid.area_r,
                                                  grid.area_z, grid.dr, grid.dz, *args),
             "species_step": _time_per_call(_rep_species_step, m, M, loss, F_r, F_z, J_r, J_z, target,
-                                           weights, dt),
+                                           weights, dt, rows),
         }
         for kernel, sec in timings.items():
             rows.append({"scene": name, "refinement": level, "state_time_s": round(t, 3),
                          "kernel": kernel, "us_per_call": round(sec * 1e6, 3),
                          "share_of_step": round(sec * attempts_per_step / per_step, 4),
                          "us_per_step_whole_run": round(per_step * 1e6, 3),
-                         "flowing_cells": int(flowing.sum()), "cells": int(flowing.size), **env})
+                         "flowing_cells": int(flowing.sum()), "updated_rows": rows, "rows": int(flowing.shape[0]),
+                         "cells": int(flowing.size), **env})
             print({k: rows[-1][k] for k in ("scene", "refinement", "state_time_s", "kernel",
                                             "us_per_call", "share_of_step", "us_per_step_whole_run")})
     return rows
@@ -277,7 +292,15 @@ def mesh_ladder(name, levels, repeats, env):
 
 
 def write_csv(path, rows):
+    """Write rows, keeping the rows of scenes not run this time (so that scenes can be run with
+    different ladders, e.g. 8x for 6.2 only) when the file has the same columns."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    scenes = {r["scene"] for r in rows}
+    if path.exists():
+        with open(path, newline="") as f:
+            old = list(csv.DictReader(f))
+        if old and list(old[0]) == list(rows[0]):
+            rows = [r for r in old if r["scene"] not in scenes] + rows
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -10,8 +10,11 @@ shallow cones, an outlet nearly as wide as the hopper. A case passes when it eit
   its volume (a cell emptied to round-off, ~1e-20 of its volume, has a composition that is
   round-off over round-off), no cell holding more material than the fill put in it (to 1e-9
   of the largest cell: the kinematic closure only takes material away; this is also the
-  solids-fraction bound, phi_fill M / V <= the cell's initial value), and each species conserved
-  (initial = left + discharged) to 1e-10 relative; or
+  solids-fraction bound, phi_fill M / V <= the cell's initial value; the largest solids fraction
+  at the start and the end are recorded: in small cut cells at a cone wall the fill's tabulated
+  material exceeds phi_max V by up to 2%, a quadrature difference between
+  `kinematic.build_material_tables` and `grid.build_grid`, present from t = 0), and each species
+  conserved (initial = left + discharged) to 1e-10 relative; or
 - is refused with a clear message (CaseError at validation, SolverError from the time loop).
 
 Anything else (an exception of another kind, a NaN, a bound violated) is a failure. Writes
@@ -130,19 +133,23 @@ def check_bounds(case, grid, res):
     with np.errstate(invalid="ignore", divide="ignore"):
         holds = M > HOLDS_MATERIAL * grid.volume
         c = res.final / np.where(holds, M, np.nan)[None]
+        solids = case.fill_solids_fraction * np.stack([res.initial.sum(axis=0), M]) / np.where(
+            grid.volume > 0, grid.volume, np.nan)[None]
+    solids_max = (float(np.nanmax(solids[0])), float(np.nanmax(solids[1])))
     gain = float(np.max(M - res.initial.sum(axis=0)))
     if gain > GAIN_TOL * vol_max:
         problems.append(f"a cell holds {gain:.3g} m3 more material than the fill put in it")
     if np.nanmin(c, initial=0.0) < -1e-12 or np.nanmax(c, initial=0.0) > 1 + 1e-12:
         problems.append("composition outside [0, 1]")
     discharged = float(out.sum())
-    return problems, cons, m_min, discharged
+    return problems, cons, m_min, discharged, solids_max
 
 
 def run_case(scene, overrides):
     """One stress run. Returns a dict: outcome ('ok', 'refused', 'FAILED'), message and numbers."""
     start = time.perf_counter()
     row = {"outcome": "", "message": "", "conservation_error": "", "min_species_volume_m3": "",
+           "max_solids_fraction_initial": "", "max_solids_fraction_final": "",
            "discharged_fraction_of_model": "", "steps": "", "step_limited_by": "", "wall_time_s": ""}
     try:
         case = load_case(REPO / "cases" / f"{scene}.yaml", overrides)
@@ -155,8 +162,9 @@ def run_case(scene, overrides):
     except Exception as err:   # anything else is a failure of the solver, recorded as such
         row.update(outcome="FAILED", message=f"{type(err).__name__}: {err}")
     else:
-        problems, cons, m_min, discharged = check_bounds(case, grid, res)
-        row.update(outcome="FAILED" if problems else "ok", message="; ".join(problems),
+        problems, cons, m_min, discharged, solids_max = check_bounds(case, grid, res)
+        row.update(max_solids_fraction_initial=solids_max[0], max_solids_fraction_final=solids_max[1],
+                   outcome="FAILED" if problems else "ok", message="; ".join(problems),
                    conservation_error=cons, min_species_volume_m3=m_min,
                    discharged_fraction_of_model=discharged / model.end_vacated,
                    steps=res.stats["steps"],
@@ -169,12 +177,14 @@ def markdown(rows, env):
     lines = [f"Kinematic-closure stress matrix ({env['date']}, {env['cpu']}, numba {env['numba']} "
              f"with {env['numba_threads']} threads, numpy {env['numpy']}, Python {env['python']}). "
              "`benchmarks/stress_matrix.py`; pass = bounded, conserving run or a clear refusal.", "",
-             "| case | outcome | conservation error | min species volume (m³) | steps | wall (s) | note |",
-             "|---|---|---|---|---|---|---|"]
+             "| case | outcome | conservation error | min species volume (m³) | max solids fraction, start / end | steps | wall (s) | note |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        fmt = lambda x: f"{x:.2g}" if isinstance(x, float) else str(x)
+        fmt = lambda x: f"{x:.3g}" if isinstance(x, float) else str(x)
         lines.append(f"| {r['case']} | {r['outcome']} | {fmt(r['conservation_error'])} | "
-                     f"{fmt(r['min_species_volume_m3'])} | {r['steps']} | {r['wall_time_s']} | "
+                     f"{fmt(r['min_species_volume_m3'])} | "
+                     f"{fmt(r['max_solids_fraction_initial'])} / {fmt(r['max_solids_fraction_final'])} | "
+                     f"{r['steps']} | {r['wall_time_s']} | "
                      f"{r['message'] or r['step_limited_by']} |")
     return "\n".join(lines) + "\n"
 

@@ -26,7 +26,7 @@ def test_coefficients_x100_on_6_3_pass_the_nearly_empty_cell():
     model = build_model(case)
     res = simulate_kinematic(case, grid, model, scene_coefficients(case), 35.0)
     assert res.times[-1] == pytest.approx(35.0)
-    problems, cons, m_min, _ = check_bounds(case, grid, res)
+    problems, cons, m_min, _, _ = check_bounds(case, grid, res)
     assert problems == []
     assert SEGREGATION_MIN_MATERIAL * grid.volume.max() > 1e-18   # that cell is now left out
 
