@@ -6,7 +6,7 @@
   the normal stress the bed exerts on the top wall (Pa), at the dump steps.
 
 This LIGGGHTS build has no HDF5 or compressed dump styles, so the text dump is the only route; it
-is parsed in one pass with numpy and deleted by the driver once the HDF5 trajectory is written.
+is parsed frame by frame with numpy and deleted by the driver once the HDF5 trajectory is written.
 """
 
 import numpy as np
@@ -21,42 +21,47 @@ class DumpError(RuntimeError):
 
 def read_dump(path):
     """Parse a text dump. Returns dict of steps (n_frames,), ids, types (n,), diameter (n,) m,
-    position, velocity (n_frames, n, 3) in m and m/s. Requires a constant, id-sorted atom set."""
+    position, velocity (n_frames, n, 3) in m and m/s. Requires a constant, id-sorted atom set.
+
+    Streams frame by frame (peak memory ~1.5x the arrays returned, not the size of the text)."""
+    steps, frames = [], []
+    n = None
     with open(path, "rb") as f:
-        lines = f.read().split(b"\n")
-    if lines and lines[-1] == b"":
-        lines.pop()
-    if len(lines) < HEADER_LINES or lines[0] != b"ITEM: TIMESTEP":
-        raise DumpError(f"{path}: not a LIGGGHTS text dump")
-    n = int(lines[3])
-    columns = tuple(lines[8].decode().split()[2:])
-    if columns != DUMP_COLUMNS:
-        raise DumpError(f"{path}: columns {columns}, expected {DUMP_COLUMNS}")
-    frame_len = HEADER_LINES + n
-    if len(lines) % frame_len:
-        raise DumpError(f"{path}: {len(lines)} lines is not a whole number of {n}-atom frames (truncated?)")
-    n_frames = len(lines) // frame_len
-    steps = np.empty(n_frames, dtype=np.int64)
-    chunks = []
-    for k in range(n_frames):
-        head = lines[k * frame_len: k * frame_len + HEADER_LINES]
-        if head[0] != b"ITEM: TIMESTEP" or int(head[3]) != n:
-            raise DumpError(f"{path}: frame {k} is malformed or has a different atom count")
-        steps[k] = int(head[1])
-        chunks.append(b" ".join(lines[k * frame_len + HEADER_LINES:(k + 1) * frame_len]))
-    data = np.fromstring(b" ".join(chunks), sep=" ")  # C-speed text parsing
-    if data.size != n_frames * n * len(DUMP_COLUMNS):
-        raise DumpError(f"{path}: expected {n_frames * n * len(DUMP_COLUMNS)} numbers, read {data.size}")
-    data = data.reshape(n_frames, n, len(DUMP_COLUMNS))
-    ids = data[0, :, 0].astype(np.int64)
-    if np.any(data[:, :, 0] != data[0:1, :, 0]) or np.any(np.diff(ids) <= 0):
+        while True:
+            head = [f.readline() for _ in range(HEADER_LINES)]
+            if not head[0]:
+                break
+            if head[0].rstrip() != b"ITEM: TIMESTEP" or not head[-1].startswith(b"ITEM: ATOMS"):
+                raise DumpError(f"{path}: frame {len(frames)} is malformed (truncated?)")
+            columns = tuple(head[8].decode().split()[2:])
+            if columns != DUMP_COLUMNS:
+                raise DumpError(f"{path}: columns {columns}, expected {DUMP_COLUMNS}")
+            count = int(head[3])
+            if n is None:
+                n = count
+            elif count != n:
+                raise DumpError(f"{path}: frame {len(frames)} has {count} atoms, the first had {n}")
+            body = b"".join(f.readline() for _ in range(n))
+            data = np.fromstring(body, sep=" ")  # C-speed text parsing
+            if data.size != n * len(DUMP_COLUMNS):
+                raise DumpError(f"{path}: frame {len(frames)} holds {data.size} numbers, expected "
+                                f"{n * len(DUMP_COLUMNS)} (truncated?)")
+            steps.append(int(head[1]))
+            frames.append(data.reshape(n, len(DUMP_COLUMNS)))
+    if not frames:
+        raise DumpError(f"{path}: not a LIGGGHTS text dump (no frames)")
+    ids = frames[0][:, 0].astype(np.int64)
+    if np.any(np.diff(ids) <= 0) or any(np.any(fr[:, 0] != frames[0][:, 0]) for fr in frames):
         raise DumpError(f"{path}: atom ids are not sorted or not the same in every frame")
-    return {
-        "steps": steps, "ids": ids, "types": data[0, :, 1].astype(np.int64),
-        "diameter": data[0, :, 2].copy(),
-        "position": np.ascontiguousarray(data[:, :, 3:6]),
-        "velocity": np.ascontiguousarray(data[:, :, 6:9]),
-    }
+    position = np.empty((len(frames), n, 3))
+    velocity = np.empty((len(frames), n, 3))
+    for k, fr in enumerate(frames):
+        position[k] = fr[:, 3:6]
+        velocity[k] = fr[:, 6:9]
+    first = frames[0]
+    frames.clear()
+    return {"steps": np.array(steps, dtype=np.int64), "ids": ids, "types": first[:, 1].astype(np.int64),
+            "diameter": first[:, 2].copy(), "position": position, "velocity": velocity}
 
 
 def read_wall_file(path):
