@@ -219,7 +219,7 @@ def kernel_profile(name, level, env):
         flowing[0] |= (grid.outlet_area > 0.0) & (M_new[0] > 0.0)
         target = channel_top(M_new, tables.full, flowing)
         moving = flowing | (loss > 0.0)
-        rows = max(int(np.nonzero(moving.any(axis=1))[0].max()) + 1 if moving.any() else 0, target + 1)
+        upd = max(int(np.nonzero(moving.any(axis=1))[0].max()) + 1 if moving.any() else 0, target + 1)
         weights = source_weights(target, flowing, grid.volume)
         F_r, F_z = channel_fluxes(loss.sum(), target, weights, flowing, grid.r_faces, grid.z_faces,
                                   grid.outlet_area, case.B, z_v)
@@ -242,14 +242,14 @@ def kernel_profile(name, level, env):
             "segregation_fluxes": _time_per_call(_rep_segregation, c, gamma, active, grid.area_r,
                                                  grid.area_z, grid.dr, grid.dz, *args),
             "species_step": _time_per_call(_rep_species_step, m, M, loss, F_r, F_z, J_r, J_z, target,
-                                           weights, dt, rows),
+                                           weights, dt, upd),
         }
         for kernel, sec in timings.items():
             rows.append({"scene": name, "refinement": level, "state_time_s": round(t, 3),
                          "kernel": kernel, "us_per_call": round(sec * 1e6, 3),
                          "share_of_step": round(sec * attempts_per_step / per_step, 4),
                          "us_per_step_whole_run": round(per_step * 1e6, 3),
-                         "flowing_cells": int(flowing.sum()), "updated_rows": rows, "rows": int(flowing.shape[0]),
+                         "flowing_cells": int(flowing.sum()), "updated_rows": upd, "rows": int(flowing.shape[0]),
                          "cells": int(flowing.size), **env})
             print({k: rows[-1][k] for k in ("scene", "refinement", "state_time_s", "kernel",
                                             "us_per_call", "share_of_step", "us_per_step_whole_run")})
