@@ -84,9 +84,16 @@ def build_material_tables(grid, hopper, surface, repose_angle):
         a = np.clip(inner, r0[None, :, None], r1[None, :, None])
         area = np.pi * np.maximum(b[:, :, None] ** 2 - a**2, 0.0)
         table[j] = np.einsum("q,qrk->rk", w, area)
-    table[:, :, -1] = full    # exact at the ends of each range
+    # One fill, one number: scale every cell's table so that a full cell holds exactly the grid's
+    # filled volume (volume * fill). The two quadratures differ by up to ~2% in cut-cell slivers
+    # at the cone wall, which would otherwise put phi above phi_max there.
+    grid_full = grid.volume * grid.fill
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(full > 0.0, grid_full / np.where(full > 0.0, full, 1.0), 0.0)
+    table *= scale[:, :, None]
+    table[:, :, -1] = grid_full    # exact at the ends of each range
     table[:, :, 0] = 0.0
-    return MaterialTables(full, lo, hi, table)
+    return MaterialTables(grid_full, lo, hi, table)
 
 
 @njit(cache=True)

@@ -171,3 +171,15 @@ def test_column_reaches_logistic_steady_state_with_measured_order():
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert errors[-1] < 0.01                   # within 1% on the finest grid
     assert np.all(orders > 0.8)                # first order (upwinded drift), measured
+
+
+def test_cone_cut_cells_never_exceed_max_packing():
+    """The material tables hold exactly the grid's fill: phi <= phi_max at t = 0 in every cut cell."""
+    from continuum.kinematic import build_material_tables
+    case = load_case(scene_path("conical_ternary_6_3"))
+    grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
+    tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
+    open_cells = grid.volume > 0
+    phi = case.fill_solids_fraction * tables.full[open_cells] / grid.volume[open_cells]
+    assert phi.max() <= case.params["mixture"]["max_packing_fraction"] * (1 + 1e-12)
+    assert np.all(np.diff(tables.table, axis=2) >= -1e-18)      # still monotone in the apex height
