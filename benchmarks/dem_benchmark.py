@@ -10,7 +10,8 @@ dump parsing, checks and the HDF5 write), particle-steps per second (atoms * ste
 time), the fitted shear rate and solid fraction (so a number is never separated from the run it
 came from), and the environment: LIGGGHTS and Open MPI versions, Python and numpy versions, CPU
 model, logical cores, 1-minute load average at the start of the run (the machine is shared),
-date, code version. The trajectories themselves go to a scratch directory and are deleted.
+date, code version. A run that fails its checks still gets a row, with the failure in `check`.
+The trajectories themselves go to a scratch directory and are deleted.
 """
 
 import argparse
@@ -29,7 +30,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from dem import run_cell  # noqa: E402
+from dem import RunCheckError, run_cell  # noqa: E402
 from dem.driver import _code_version  # noqa: E402
 
 MATERIALS = ["polypropylene", "lytag_binary", "lytag_ternary", "glass_beads"]
@@ -69,14 +70,22 @@ def main(argv=None):
             for n_procs in args.procs:
                 load = os.getloadavg()[0]
                 t0 = time.perf_counter()
-                s = run_cell(REPO / "dem" / "materials" / f"{material}.yaml", Path(scratch) / f"{material}_{n_procs}.h5",
-                             size=args.size, cell_kind="shear", n_procs=n_procs)
+                try:
+                    s = run_cell(REPO / "dem" / "materials" / f"{material}.yaml",
+                                 Path(scratch) / f"{material}_{n_procs}.h5",
+                                 size=args.size, cell_kind="shear", n_procs=n_procs)
+                except RunCheckError as err:  # a benchmark row still, marked as failed
+                    print(f"{material}, {n_procs} ranks: {err}", flush=True)
+                    rows.append({"material": material, "size": args.size, "mpi_ranks": n_procs,
+                                 "check": "failed: " + " / ".join(str(err).splitlines()[1:]).strip()})
+                    continue
                 total = time.perf_counter() - t0
                 from dem.trajectory import read_trajectory  # version string lives in the file
                 liggghts_version = read_trajectory(Path(scratch) / f"{material}_{n_procs}.h5",
                                                    frames=slice(0, 1)).parameters["liggghts_version"]
                 (Path(scratch) / f"{material}_{n_procs}.h5").unlink()
-                row = {"material": material, "size": args.size, "mpi_ranks": n_procs, "atoms": s["n_atoms"],
+                row = {"material": material, "size": args.size, "mpi_ranks": n_procs, "check": "passed",
+                       "atoms": s["n_atoms"],
                        "mobile_particles": s["n_particles"], "steps": s["n_steps"], "frames": s["n_frames"],
                        "liggghts_wall_s": round(s["liggghts_wall_time_s"], 2), "total_wall_s": round(total, 2),
                        "particle_steps_per_s": round(s["particle_steps_per_s"]),
@@ -88,7 +97,8 @@ def main(argv=None):
                 rows.append(row)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        fields = list(max(rows, key=len))
+        writer = csv.DictWriter(f, fieldnames=fields, restval="")
         writer.writeheader()
         writer.writerows(rows)
     print(f"wrote {args.out}")

@@ -61,7 +61,10 @@ SIZES = {
     },
     # quick: for tests of the machinery, not for coefficients (the short-time correlation is not
     # resolved). In these narrow boxes the core rate of two 4-strain halves still differed by up
-    # to 14 % (polypropylene, lytag_ternary), so the sample is 12 strain units long.
+    # to 14 % (polypropylene, lytag_ternary), so the sample is 12 strain units long. Known problem:
+    # the core rate of these small cells wanders by 10-30 % over ~10 strain units, so whether a
+    # run passes the 10 % steadiness check depends on the realisation (lytag_ternary on 2 ranks
+    # fails it; with 10 strain units of shearing instead of 3, serial lytag_binary failed it).
     "quick": {
         "shear": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.01},
         "variant": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.02},
