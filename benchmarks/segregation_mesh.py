@@ -45,23 +45,10 @@ from continuum.outlet import sample_outlet, weight_fractions
 from continuum.run import build_model
 from continuum.segregation import segregation_fluxes, segregation_fluxes_into, strain_rate
 from continuum.transport import compositions_into, species_step_into
+from benchmarks.environment import environment
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "results" / "benchmarks" / "segregation_mesh.csv"
-
-
-def environment():
-    cpu = platform.processor() or "unknown"
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"date": datetime.date.today().isoformat(), "cpu": cpu,
-            "numba_threads": numba.config.NUMBA_NUM_THREADS, "numpy": np.__version__,
-            "numba": numba.__version__, "python": platform.python_version()}
 
 
 def run_once(name, level):

@@ -44,6 +44,7 @@ from continuum.coefficients_source import scene_coefficients  # noqa: E402
 from continuum.discharge import SolverError, simulate_kinematic  # noqa: E402
 from continuum.grid import build_grid  # noqa: E402
 from continuum.run import build_model  # noqa: E402
+from benchmarks.environment import environment
 
 OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
 OUT_MD = REPO / "results" / "benchmarks" / "stress.md"
@@ -97,20 +98,6 @@ CASES = [
      {"geometry.cone_height_m": 0.1, "mesh.n_z": 40}, False),
     ("6.3 outlet 0.7 m in a 0.8 m hopper", B63, {"geometry.outlet_diameter_m": 0.70}, False),
 ]
-
-
-def environment():
-    cpu = platform.processor() or "unknown"
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"date": datetime.date.today().isoformat(), "cpu": cpu,
-            "numba_threads": numba.config.NUMBA_NUM_THREADS, "numpy": np.__version__,
-            "numba": numba.__version__, "python": platform.python_version()}
 
 
 def check_bounds(case, grid, res):

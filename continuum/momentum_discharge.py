@@ -39,31 +39,18 @@ import numpy as np
 from numba import njit
 
 from continuum.advection import advect_fraction
+from continuum.momentum_closure import settle_species
 
 
 @njit(cache=True)
 def settle_solids(phi, volume, area_z, flowing, max_packing, speed, dt):
     """Compaction of flowing material: solids fall from a flowing cell into the cell below at
     the hindered-settling rate speed * area * phi_up * (1 - phi_low / phi_max) (m^3/s of
-    solids), limited by the solids available above and the room below; air is displaced
-    upwards. Conservative, and bounded (0 <= phi <= phi_max) by construction. Returns the
-    solids volume moved (m^3). Sweeps from the bottom up, so a column compacts in one pass."""
-    n_z, n_r = phi.shape
-    moved = 0.0
-    for j in range(1, n_z):
-        for i in range(n_r):
-            if not flowing[j, i] or area_z[j, i] <= 0.0:
-                continue
-            up, low = phi[j, i], phi[j - 1, i]
-            room = (max_packing - low) * volume[j - 1, i]
-            if up <= 0.0 or room <= 0.0:
-                continue
-            g = speed * area_z[j, i] * up * (1.0 - low / max_packing) * dt
-            g = min(g, up * volume[j, i], room)
-            phi[j, i] -= g / volume[j, i]
-            phi[j - 1, i] += g / volume[j - 1, i]
-            moved += g
-    return moved
+    solids); air is displaced upwards. The one-fraction case of
+    `momentum_closure.settle_species` (one species holding all the solids). Returns the solids
+    volume moved (m^3)."""
+    m = (phi * volume / max_packing).reshape((1,) + phi.shape)
+    return settle_species(m, phi, volume, area_z, flowing, max_packing, speed, dt)
 
 
 def speed_width(speed, r_centers, threshold):

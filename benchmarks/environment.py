@@ -1,0 +1,21 @@
+"""Where a benchmark number was measured: date, CPU, thread count and versions, for every row."""
+
+import datetime
+import platform
+
+import numba
+import numpy as np
+
+
+def environment():
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"date": datetime.date.today().isoformat(), "cpu": cpu,
+            "numba_threads": numba.config.NUMBA_NUM_THREADS, "numpy": np.__version__,
+            "numba": numba.__version__, "python": platform.python_version()}
