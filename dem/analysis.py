@@ -99,7 +99,7 @@ def solid_fraction(z, diameters, side, z_min, z_max):
 
 
 def measure(position, velocity, diameters, side, wall, wall_diameter, mass_mean_diameter, wall_speed):
-    """All measurements on a sampled run. `wall` from dem.dump.read_wall_file (same frames)."""
+    """All measurements on a sampled run. `wall` from dem.dump_reader.read_wall_file (same frames)."""
     z = position[:, :, 2]
     ux = velocity[:, :, 0]
     z_bottom, z_top = float(wall["z_bottom_m"].mean()), float(wall["z_top_m"].mean())

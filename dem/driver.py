@@ -6,7 +6,7 @@
 
 Steps: validate the material file (nothing runs on bad input); build the cell and its seeded
 initial packing (dem.cell); render the deck (dem.deck); run LIGGGHTS in a scratch directory next
-to the output (dem.liggghts: serial, or MPI on n_procs ranks); read the dump (dem.dump); measure
+to the output (dem.liggghts: serial, or MPI on n_procs ranks); read the dump (dem.dump_reader); measure
 and check the run (dem.analysis); write the trajectory (dem.trajectory, written under a temporary
 name and renamed at the end); delete the scratch directory with the raw dump. A LIGGGHTS failure
 raises LiggghtsError with LIGGGHTS' own ERROR lines, a failed check raises RunCheckError; in both
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dem import analysis, cell as cellmod, deck, dump, liggghts
+from dem import analysis, cell as cellmod, deck, dump_reader, liggghts
 from dem.material_file import load_material
 from dem.trajectory import Trajectory, write_trajectory
 
@@ -85,8 +85,8 @@ def run_cell(material_path, out_path, size="default", cell_kind="shear", n_procs
         t0 = time.perf_counter()
         screen_text = liggghts.run_liggghts(DECK_NAME, workdir, n_procs, screen)
         wall_time = time.perf_counter() - t0
-        raw = dump.read_dump(workdir / DUMP_NAME)
-        walls = dump.read_wall_file(workdir / WALL_NAME)
+        raw = dump_reader.read_dump(workdir / DUMP_NAME)
+        walls = dump_reader.read_wall_file(workdir / WALL_NAME)
         raw, walls = _align(raw, walls)
         traj, summary = _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw, walls,
                                     screen_text, wall_time)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dem.dump import DumpError, read_dump
+from dem.dump_reader import DumpError, read_dump
 
 FRAME = """ITEM: TIMESTEP
 {step}
