@@ -170,7 +170,7 @@ def _time_per_call(fn, *args, target_s=0.05, repeats=5):
 def kernel_profile(name, level, env):
     """Seconds per call of each kernel of the kinematic step, on the states at STATE_FRACTIONS of
     the discharge, against the measured seconds per step of the whole run."""
-    from continuum.discharge_kernel import crater_apex
+    from continuum.discharge_kernel import crater_apex, kinematic_state
     from continuum.fill import initial_composition
     from continuum.kinematic import SMALL_CELL, build_material_tables, virtual_sink_depth
     case = load_case(REPO / "cases" / f"{name}.yaml", {"mesh.refinement": level})
@@ -201,14 +201,11 @@ def kernel_profile(name, level, env):
         apex = lambda tt: crater_apex(tt, case.flow_rate, model.end_vacated, model.vacated_table, model.apex_table)
         M = material_at(apex(t), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
         M_new = material_at(apex(t + dt), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
-        loss = np.maximum(M - M_new, 0.0) / dt
-        flowing = (tc <= t + dt) & (M_new > 0.0) & channel_cell
-        flowing[0] |= (grid.outlet_area > 0.0) & (M_new[0] > 0.0)
-        target = channel_top(M_new, tables.full, flowing)
-        moving = flowing | (loss > 0.0)
-        upd = max(int(np.nonzero(moving.any(axis=1))[0].max()) + 1 if moving.any() else 0, target + 1)
-        weights = source_weights(target, flowing, grid.volume)
-        F_r, F_z = channel_fluxes(loss.sum(), target, weights, flowing, grid.r_faces, grid.z_faces,
+        loss, flowing = np.empty(grid.shape), np.empty(grid.shape, dtype=bool)
+        S_total, upd, target, weights = kinematic_state(M, M_new, dt, t + dt, tc, channel_cell,
+                                                        grid.outlet_area, tables.full, grid.volume,
+                                                        loss, flowing)
+        F_r, F_z = channel_fluxes(S_total, target, weights, flowing, grid.r_faces, grid.z_faces,
                                   grid.outlet_area, case.B, z_v)
         gamma = strain_rate(F_r, F_z, grid.area_r, grid.area_z, grid.r_centers, grid.dr, grid.dz, flowing)
         active = flowing & (M > 0.0) & (M_new > 0.0)

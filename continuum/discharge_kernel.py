@@ -52,6 +52,31 @@ def segregation_step_bound(D, S, P, d, gamma_max, h, scaled, cfl):
 
 
 @njit(cache=True)
+def kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area, full, volume, loss, flowing):
+    """What the kinematic closure moves over a step to t_new: fills `loss` (m^3/s uncovered by
+    the crater) and `flowing` (t_new >= T_c, material present, not a sliver; outlet cells with
+    material always) in place. Returns (total loss S m^3/s, rows >= which nothing flows or is
+    uncovered, avalanche destination row, its ring weights)."""
+    n_z, n_r = M.shape
+    S_total = 0.0
+    rows = 0
+    for j in range(n_z):
+        for i in range(n_r):
+            loss[j, i] = max(M[j, i] - M_new[j, i], 0.0) / dt
+            flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
+            S_total += loss[j, i]
+            if loss[j, i] != 0.0 or flowing[j, i]:
+                rows = j + 1
+    for i in range(n_r):
+        if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
+            flowing[0, i] = True
+            rows = max(rows, 1)
+    target = channel_top(M_new, full, flowing)
+    rows = max(rows, target + 1)
+    return S_total, rows, target, source_weights(target, flowing, volume)
+
+
+@njit(cache=True)
 def advance(m, M, t, dt, t_stop,
             full, apex_lo, apex_hi, table, tc, channel_cell, volume, area_r, area_z, outlet_area,
             r_faces, z_faces, r_centers, dr, dz, B, z_virtual,
@@ -111,22 +136,8 @@ def advance(m, M, t, dt, t_stop,
                 break
             M_new = material_at(crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table),
                                 full, apex_lo, apex_hi, table)
-            S_total = 0.0
-            rows = 0                        # rows >= `rows` neither flow nor lose material
-            for j in range(n_z):
-                for i in range(n_r):
-                    loss[j, i] = max(M[j, i] - M_new[j, i], 0.0) / dt
-                    flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
-                    S_total += loss[j, i]
-                    if loss[j, i] != 0.0 or flowing[j, i]:
-                        rows = j + 1
-            for i in range(n_r):
-                if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
-                    flowing[0, i] = True
-                    rows = max(rows, 1)
-            target = channel_top(M_new, full, flowing)
-            rows = max(rows, target + 1)
-            weights = source_weights(target, flowing, volume)
+            S_total, rows, target, weights = kinematic_state(M, M_new, dt, t_new, tc, channel_cell,
+                                                             outlet_area, full, volume, loss, flowing)
             F_r, F_z = channel_fluxes(S_total, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_virtual)
             out = outflow_rate(F_r, F_z)
             courant = 0.0

@@ -18,7 +18,7 @@ import pytest
 from continuum.case import load_case
 from continuum.coefficients_source import Coefficients, scene_coefficients
 from continuum.discharge import simulate_kinematic
-from continuum.discharge_kernel import crater_apex
+from continuum.discharge_kernel import crater_apex, kinematic_state
 from continuum.geometry import FillSurface, Hopper
 from continuum.grid import build_grid
 from continuum.kinematic import (SMALL_CELL, build_material_tables, channel_fluxes, channel_top,
@@ -125,12 +125,10 @@ def discharge_state(name, fraction, overrides=None):
     apex = lambda tt: crater_apex(tt, case.flow_rate, model.end_vacated, model.vacated_table, model.apex_table)
     M = material_at(apex(t), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
     M_new = material_at(apex(t + dt), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
-    loss = np.maximum(M - M_new, 0.0) / dt
-    flowing = (tc <= t + dt) & (M_new > 0.0) & channel_cell
-    flowing[0] |= (grid.outlet_area > 0.0) & (M_new[0] > 0.0)
-    target = channel_top(M_new, tables.full, flowing)
-    weights = source_weights(target, flowing, grid.volume)
-    F_r, F_z = channel_fluxes(loss.sum(), target, weights, flowing, grid.r_faces, grid.z_faces,
+    loss, flowing = np.empty(grid.shape), np.empty(grid.shape, dtype=bool)
+    S_total, _, target, weights = kinematic_state(M, M_new, dt, t + dt, tc, channel_cell, grid.outlet_area,
+                                                  tables.full, grid.volume, loss, flowing)
+    F_r, F_z = channel_fluxes(S_total, target, weights, flowing, grid.r_faces, grid.z_faces,
                               grid.outlet_area, case.B, virtual_sink_depth(case.hopper.outlet_radius, case.B))
     gamma = strain_rate(F_r, F_z, grid.area_r, grid.area_z, grid.r_centers, grid.dr, grid.dz, flowing)
     active = flowing & (M > 0.0) & (M_new > 0.0)
