@@ -78,7 +78,8 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
     rec_t, rec_out, rec_limit = np.empty(capacity), np.empty((capacity, n_k)), np.empty(capacity, np.int8)
     n_rec = 0
     # the kernel returns at every snapshot time and at progress ticks (2% of the run)
-    ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist()) if progress else set()
+    # always, so that the step sequence (and the result) does not depend on whether progress is shown
+    ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist())
     stops = sorted({float(x) for x in snapshot_times if 0.0 < x < end_time} | {end_time} | ticks)
     snaps = {float(x): None for x in snapshot_times if x <= 0.0}
     for key in snaps:

@@ -318,7 +318,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     max_residual = max_imbalance = max_mismatch = 0.0
     substep_steps = 0
     snap_set = sorted({float(x) for x in snapshot_times})
-    ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist()) if progress else set()
+    ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist())   # always: same steps either way
     stops = sorted({x for x in snap_set if 0.0 < x < end_time} | {float(end_time)} | ticks)
     snaps = {}
     zero_F = (np.zeros((n_z, n_r + 1)), np.zeros((n_z + 1, n_r)))

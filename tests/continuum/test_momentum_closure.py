@@ -132,7 +132,7 @@ def test_divergence_raises_solver_error_naming_time_and_cell():
     model = build_model(case)
     solver = build_momentum_solver(case, grid, model)
     solver.u_z[5, 1] = np.nan
-    with pytest.raises(SolverError, match=r"t = 0.001 s: u_[rz] is not finite at \(j=\d+, i=\d+\)"):
+    with pytest.raises(SolverError, match=r"t = [0-9.e-]+ s: u_[rz] is not finite at \(j=\d+, i=\d+\)"):
         simulate_momentum(case, grid, model, None, 0.01, solver=solver)
 
 

@@ -183,3 +183,15 @@ def test_cone_cut_cells_never_exceed_max_packing():
     phi = case.fill_solids_fraction * tables.full[open_cells] / grid.volume[open_cells]
     assert phi.max() <= case.params["mixture"]["max_packing_fraction"] * (1 + 1e-12)
     assert np.all(np.diff(tables.table, axis=2) >= -1e-18)      # still monotone in the apex height
+
+
+def test_result_does_not_depend_on_showing_progress():
+    """Same input, same output: the progress callback must not change the step sequence."""
+    case = load_case(scene_path("flat_binary_6_2"), {"time.end_time_s": 20.0})
+    grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
+    model = build_model(case)
+    co = scene_coefficients(case)
+    quiet = simulate_kinematic(case, grid, model, co, 20.0)
+    shown = simulate_kinematic(case, grid, model, co, 20.0, progress=lambda t, end: None)
+    assert np.array_equal(quiet.times, shown.times)
+    assert np.array_equal(quiet.outlet_volume, shown.outlet_volume)
