@@ -72,7 +72,12 @@ SCHEMA = {
                          "table (weight fractions at radii).", choices=("uniform", "compartments", "table")),
         "compartment_weight_fractions": F("float_lists", "-", None, "For composition: compartments. One "
                                           "list of species weight fractions per compartment, from the "
-                                          "axis to the wall (equal radial widths).", 0.0, 1.0, "[]", nullable=True),
+                                          "axis to the wall (widths: compartment_widths).", 0.0, 1.0, "[]", nullable=True),
+        "compartment_widths": F("choice", "-", "equal_radius", "How compartments map onto the "
+                                "hopper radius: equal_radius (equal radial widths) or equal_area "
+                                "(equal shares of the cross-section, so equal masses, as the "
+                                "tester's equal compartments hold; the ring means then equal the "
+                                "compartment means).", choices=("equal_radius", "equal_area")),
         "table_radius_m": F("floats", "m", None, "For composition: table. Radii of the table rows.",
                             0.0, 100.0, "[]", nullable=True),
         "table_weight_fractions": F("float_lists", "-", None, "For composition: table. Species weight "

@@ -23,7 +23,10 @@ def initial_composition(case, grid):
         c = np.broadcast_to(case.weight_fractions[:, None, None], (n_k,) + grid.shape).copy()
     elif fill["composition"] == "compartments":
         rows = np.asarray(fill["compartment_weight_fractions"])          # (N, n_k)
-        index = np.minimum((relative * len(rows)).astype(int), len(rows) - 1)
+        # the cumulative share of the cross-section inside r is (r/R) for equal radial widths
+        # and (r/R)^2 for equal areas
+        share = relative**2 if fill["compartment_widths"] == "equal_area" else relative
+        index = np.minimum((share * len(rows)).astype(int), len(rows) - 1)
         c = np.moveaxis(rows[index], -1, 0)
     else:
         radii = np.asarray(fill["table_radius_m"])
