@@ -1,0 +1,123 @@
+"""End to end, as from a clean clone: the quick configuration (config/quick.yaml) runs the whole
+chain, quick DEM cells of lytag_binary -> its coefficient file -> the scene
+cases/quick_binary_dem.yaml, which reads that file (physics.coefficients: file) -> its figures.
+
+It runs `snakemake all --configfile config/quick.yaml` for real (LIGGGHTS included) in a temporary
+copy of the workflow files without results/, so the checkout's results/ is never written. About a
+minute on an idle 2-core machine (issue 8 asks for under 3 minutes; the test does not assert
+wall-clock time, it records it as the `chain_wall_s` property of the test report). The dry runs
+of the default configuration are in tests/test_workflow.py.
+"""
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import time
+from collections import Counter
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from tests.test_workflow import REPO, SNAKEMAKE, copy_workflow, dry_run_jobs, job_keys
+
+QUICK = yaml.safe_load((REPO / "config/quick.yaml").read_text())
+pytestmark = [pytest.mark.liggghts,
+              pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs the liggghts binary")]
+
+
+def sha256(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def quick_snakemake(work, *args, timeout):
+    env = dict(os.environ, PYTHONPATH=str(work))
+    proc = subprocess.run([str(SNAKEMAKE), "all", "--profile", "profiles/local", "--cores", "2",
+                           *args, "--configfile", "config/quick.yaml"],
+                          cwd=work, env=env, capture_output=True, text=True, timeout=timeout)
+    if proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} all (quick) failed:\n"
+                             f"{proc.stdout[-5000:]}\n{proc.stderr[-5000:]}")
+    return proc.stdout + proc.stderr
+
+
+def test_quick_configuration_keeps_the_default_run_unchanged():
+    default = yaml.safe_load((REPO / "config/config.yaml").read_text())
+    assert default["dem_size"] == "default" and "quick_binary_dem" not in default["scenes"]
+    assert QUICK["dem_size"] == "quick" and QUICK["scenes"] == ["quick_binary_dem"]
+    scene = yaml.safe_load((REPO / "cases/quick_binary_dem.yaml").read_text())
+    assert scene["physics"]["coefficients"] == "file" and scene["material"] in QUICK["materials"]
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    """The copy after the quick chain ran in it: (path, wall time of the run in s)."""
+    work = copy_workflow(tmp_path_factory.mktemp("clean_clone"))
+    assert not (work / "results").exists()
+
+    plan = quick_snakemake(work, "-n", timeout=120)
+    material, scene = QUICK["materials"][0], QUICK["scenes"][0]
+    expected = Counter([("all", ()),
+                        ("dem_shear_cell", (("material", material),)),
+                        ("dem_variant_cell", (("cell_kind", "shear_gradient"), ("material", material))),
+                        ("dem_variant_cell", (("cell_kind", "gravity"), ("material", material))),
+                        ("coefficients", (("material", material),)),
+                        ("continuum_scene", (("scene", scene),)),
+                        ("continuum_figures", (("scene", scene),))])
+    assert job_keys(dry_run_jobs(plan)) == expected
+    assert "--size quick" in plan
+
+    t0 = time.perf_counter()
+    log = quick_snakemake(work, timeout=900)   # a hang guard, not a time limit
+    wall = time.perf_counter() - t0
+    assert f"{sum(expected.values())} of {sum(expected.values())} steps (100%) done" in log
+    return work, wall
+
+
+def test_quick_chain_runs_every_stage(chain, record_property):
+    work, wall = chain
+    record_property("chain_wall_s", round(wall, 1))
+    print(f"quick chain: {wall:.1f} s")
+    material, scene = QUICK["materials"][0], QUICK["scenes"][0]
+    res = work / "results"
+    for kind in ("", "_shear_gradient", "_gravity"):
+        with h5py.File(res / f"dem/{material}/trajectory{kind}.h5") as f:
+            assert f["parameters"].attrs["size"] == "quick"
+            assert f["particles/all/position/value"].shape[0] > 100   # frames
+    assert (res / f"continuum/{scene}/{scene}.h5").stat().st_size > 0
+    assert (res / f"continuum/{scene}/{scene}.xdmf").stat().st_size > 0
+    figures = sorted(p.name for p in (res / "figures" / scene).glob("*.png"))
+    assert len(figures) >= 4, figures
+    assert sorted(p.name for p in (res / "figures/coefficients" / material).glob("*.png"))
+
+
+def test_scene_uses_the_coefficient_file_of_the_dem_trajectory(chain):
+    """Provenance links the three stages: trajectory -> coefficient file -> scene result."""
+    work, _ = chain
+    material, scene = QUICK["materials"][0], QUICK["scenes"][0]
+    res = work / "results"
+    coeff_path = res / f"coefficients/{material}.json"
+    doc = json.loads(coeff_path.read_text())
+    assert doc["trajectory_sha256"] == sha256(res / f"dem/{material}/trajectory.h5")
+    summary = json.loads((res / f"continuum/{scene}/summary.json").read_text())
+    used = summary["coefficients"]
+    assert used["mode"] == "file"
+    assert used["provenance"]["file"] == f"results/coefficients/{material}.json"
+    assert used["provenance"]["file_sha256"] == sha256(coeff_path)
+    species = yaml.safe_load((work / f"cases/{scene}.yaml").read_text())["mixture"]["species"]
+    for kind, key in (("diffusion", "diffusion_m2_s"), ("shear_segregation", "shear_segregation_m2_s"),
+                      ("percolation", "percolation_m2_s")):
+        assert used[kind] == [doc["species"][s][key]["value"] for s in species], kind
+        assert np.all(np.isfinite(used[kind])) and np.any(used[kind])
+    # a bounded, conserving run that discharged
+    assert 0.0 < summary["retained_fraction"] < 1.0 and summary["discharge_end_s"] > 0.0
+    assert summary["species_conservation_max_relative_error"] < 1e-10
+
+
+def test_second_run_has_nothing_to_do(chain):
+    work, _ = chain
+    out = quick_snakemake(work, "-n", timeout=120)
+    assert "Nothing to be done" in out, out[-2000:]
