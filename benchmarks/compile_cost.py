@@ -16,7 +16,6 @@ Writes results/benchmarks/compile.csv.
 """
 
 import argparse
-import csv
 import json
 import os
 import statistics
@@ -66,8 +65,7 @@ def child(cache_dir):
 
 
 def main():
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    from segregation_mesh import environment
+    from benchmarks.environment import environment, write_table
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
@@ -90,11 +88,7 @@ def main():
     for row in rows:
         row["cold_over_cached_process_ratio"] = round(ratio, 2)
         print(row)
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    with open(OUT, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(OUT, rows)
 
 
 if __name__ == "__main__":

@@ -19,3 +19,18 @@ def environment():
     return {"date": datetime.date.today().isoformat(), "cpu": cpu,
             "numba_threads": numba.config.NUMBA_NUM_THREADS, "numpy": np.__version__,
             "numba": numba.__version__, "python": platform.python_version()}
+
+
+def write_table(path, rows):
+    """Write benchmark rows (dicts with the same keys) as a CSV file, atomically: a run that is
+    interrupted leaves the previous table, never half of a new one."""
+    import csv
+    from pathlib import Path
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    tmp.replace(path)

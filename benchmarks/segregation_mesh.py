@@ -45,14 +45,16 @@ from continuum.outlet import sample_outlet, weight_fractions
 from continuum.run import build_model
 from continuum.segregation import segregation_fluxes, segregation_fluxes_into, strain_rate
 from continuum.transport import compositions_into, species_step_into
-from benchmarks.environment import environment
+from benchmarks.environment import environment, write_table
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "results" / "benchmarks" / "segregation_mesh.csv"
 
 
-def run_once(name, level):
-    case = load_case(REPO / "cases" / f"{name}.yaml", {"mesh.refinement": level})
+def run_once(name, level, overrides=None):
+    """One full kinematic discharge with segregation: (wall s, outlet weight fractions at 401
+    samples, steps, species conservation error, mesh shape)."""
+    case = load_case(REPO / "cases" / f"{name}.yaml", {"mesh.refinement": level, **(overrides or {})})
     start = time.perf_counter()
     grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
     model = build_model(case)
@@ -285,10 +287,7 @@ def write_csv(path, rows):
             old = list(csv.DictReader(f))
         if old and list(old[0]) == list(rows[0]):
             rows = [r for r in old if r["scene"] not in scenes] + rows
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(path, rows)
 
 
 def main():

@@ -18,14 +18,13 @@ Writes results/benchmarks/segregation_sensitivity.csv (with versions and CPU on 
     .venv/bin/python benchmarks/segregation_sensitivity.py
 """
 
-import csv
 import tempfile
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from benchmarks.environment import environment
+from benchmarks.environment import environment, write_table
 from continuum.run import run_scene
 
 REPO = Path(__file__).resolve().parent.parent
@@ -114,13 +113,7 @@ def main():
         rows = coefficient_sweep("flat_binary_6_2", workdir)
         rows += coefficient_sweep("conical_ternary_6_3", workdir)
         rows += fill_sweep(workdir)
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    tmp = OUT.with_suffix(".csv.tmp")
-    with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(OUT)
+    write_table(OUT, rows)
     print(f"wrote {OUT}")
 
 

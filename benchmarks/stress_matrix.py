@@ -25,7 +25,6 @@ volume, steps, step limits and wall time, and versions, CPU, threads and date.
 """
 
 import argparse
-import csv
 import datetime
 import json
 import platform
@@ -44,7 +43,7 @@ from continuum.coefficients_source import scene_coefficients  # noqa: E402
 from continuum.discharge import SolverError, simulate_kinematic  # noqa: E402
 from continuum.grid import build_grid  # noqa: E402
 from continuum.run import build_model  # noqa: E402
-from benchmarks.environment import environment
+from benchmarks.environment import environment, write_table
 
 OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
 OUT_MD = REPO / "results" / "benchmarks" / "stress.md"
@@ -193,11 +192,7 @@ def main():
         rows.append(row)
         print({k: row[k] for k in ("case", "outcome", "message", "conservation_error", "steps", "wall_time_s")},
               flush=True)
-    OUT_CSV.parent.mkdir(parents=True, exist_ok=True)
-    with open(OUT_CSV, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(OUT_CSV, rows)
     OUT_MD.write_text(markdown(rows, env))
     bad = [r["case"] for r in rows if r["outcome"] == "FAILED"]
     if bad:
