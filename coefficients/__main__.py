@@ -1,13 +1,245 @@
-"""Command line of the coefficients stage:
+"""Command line of the coefficients stage: DEM trajectories in, a coefficient file (and figures) out.
 
     python -m coefficients MATERIAL TRAJECTORY.h5 OUTPUT.json [--figures DIR]
                            [--shear-gradient TRAJ.h5] [--gravity TRAJ.h5] [--blocks N]
+                           [--no-cost] [--quiet]
 
-(the same as `python -m coefficients.run`; see `coefficients/run.py`)."""
+It runs `coefficients.run.compute_coefficients` (the function the Snakemake rule calls) and shows
+its progress stage by stage on stderr: reading each trajectory, the Green-Kubo integrals of each
+species, the direct shear-segregation and percolation checks, the cost curve, the file, the
+figures (a bar on a terminal, a line per stage in a log, nothing with --quiet). At the end a
+summary of the coefficients, the cross-checks and the warnings goes to stdout.
+"""
 
+import argparse
+import logging
 import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
 
-from coefficients.run import main
+from coefficients import analysis, coefficient_file, figures, run
+from dem.trajectory import read_trajectory
+
+
+class StageBar:
+    """Progress through named stages on stderr, in the style of the continuum's time-loop bar: a
+    bar on a terminal (redrawn at the start of each stage), a line per stage in a log."""
+
+    def __init__(self, label, width=40, stream=None):
+        self.label, self.width = label, width
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+
+    def __call__(self, done, total, stage):
+        frac = min(done / total, 1.0) if total else 0.0
+        count = f"{min(done + 1, total)}/{total}" if done < total else f"{total}/{total}"
+        if self.tty:
+            n = int(frac * self.width)
+            self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {100 * frac:5.1f}%  "
+                              f"{count}  {stage:<40.40s}")
+            if done >= total:
+                self.stream.write("\n")
+        else:
+            self.stream.write(f"{self.label}: {100 * frac:5.1f}%  [{count}] {stage}\n")
+        self.stream.flush()
+
+
+class Stages:
+    """The stages of one compute_coefficients call, counted as they start and finish. The
+    Green-Kubo stage is one per species, known once the shear-cell trajectory has been read."""
+
+    def __init__(self, bar, gradient, gravity, with_cost, with_figures):
+        self.bar, self.done = bar, 0
+        self.plan = ["read shear cell", "Green-Kubo"]
+        if gradient:
+            self.plan += ["read shear-gradient cell", "direct shear segregation"]
+        if gravity:
+            self.plan += ["read gravity cell", "direct percolation"]
+        if with_cost:
+            self.plan.append("cost curve")
+        self.plan.append("write coefficient file")
+        if with_figures:
+            self.plan += [f"figure {name}" for name in ("vacf", "msd", "cost", "cross_checks")]
+        self.info, self.names = {}, []
+
+    def species(self, names):
+        self.names = list(names)
+        first = next(i for i, s in enumerate(self.plan) if s.startswith("Green-Kubo"))
+        self.plan = [s for s in self.plan if not s.startswith("Green-Kubo")]
+        self.plan[first:first] = [f"Green-Kubo: {n}" for n in names]
+
+    def start(self, stage):
+        if self.bar:
+            self.bar(self.done, len(self.plan), stage)
+
+    def finish(self):
+        self.done += 1
+
+    def close(self):
+        if self.bar:
+            self.bar(len(self.plan), len(self.plan), "done")
+
+
+@contextmanager
+def traced(stages, paths):
+    """Count the stages of compute_coefficients by wrapping, for the duration of the call, the
+    module functions it calls (the stage modules stay free of any progress code). `paths`:
+    {trajectory path: cell name}."""
+    saved = []
+
+    def wrap(module, name, wrapper):
+        original = getattr(module, name)
+        saved.append((module, name, original))
+        setattr(module, name, wrapper(original))
+
+    def stage(label):
+        def wrapper(original):
+            def call(*args, **kwargs):
+                stages.start(label)
+                out = original(*args, **kwargs)
+                stages.finish()
+                return out
+            return call
+        return wrapper
+
+    def read(original):
+        def call(path, *args, **kwargs):
+            cell = paths.get(str(path), "trajectory")
+            stages.start(f"read {cell}")
+            traj = original(path, *args, **kwargs)
+            stages.finish()
+            if cell == "shear cell":
+                names = list(traj.parameters["species_names"])
+                stages.species(names)
+                stages.info.update(n_particles=traj.n_particles, n_frames=traj.n_frames)
+            return traj
+        return call
+
+    in_green_kubo = [False]
+
+    def green_kubo(original):
+        def call(traj, *args, **kwargs):
+            in_green_kubo[0] = True
+            try:
+                return original(traj, *args, **kwargs)
+            finally:
+                in_green_kubo[0] = False
+                stages.finish()    # the last species
+        return call
+
+    def species_blocks(original):
+        # called once per species by analyse_shear_cell (species index: 4th argument), and again
+        # by cost_curve, which counts as one stage
+        def call(*args, **kwargs):
+            if in_green_kubo[0]:
+                index = kwargs.get("index", args[3] if len(args) > 3 else 0)
+                if index > 0:
+                    stages.finish()
+                name = stages.names[index] if index < len(stages.names) else f"species {index}"
+                stages.start(f"Green-Kubo: {name}")
+            return original(*args, **kwargs)
+        return call
+
+    try:
+        wrap(run, "read_trajectory", read)
+        wrap(analysis, "analyse_shear_cell", green_kubo)
+        wrap(analysis, "species_blocks", species_blocks)
+        wrap(analysis, "direct_shear_segregation", stage("direct shear segregation"))
+        wrap(analysis, "direct_percolation", stage("direct percolation"))
+        wrap(analysis, "cost_curve", stage("cost curve"))
+        wrap(coefficient_file, "write_atomic", stage("write coefficient file"))
+        for name in ("vacf", "msd", "cost", "cross_checks"):
+            wrap(figures, f"plot_{name}", stage(f"figure {name}"))
+        yield stages
+    finally:
+        for module, name, original in reversed(saved):
+            setattr(module, name, original)
+
+
+def _pm(entry, fmt=".3g"):
+    if not entry or entry.get("value") is None:
+        return "-"
+    err = entry.get("stderr")
+    return f"{entry['value']:{fmt}}" + (f" +- {err:.2g}" if err is not None else "")
+
+
+def closing_summary(doc, out, info, wall_time, figure_dir=None):
+    """The coefficient file's headline content, as text."""
+    cond = doc.get("dem_conditions", {})
+    lines = [f"coefficients {doc['material']}: {out} ({'usable' if doc.get('usable') else 'NOT usable'})"]
+    if info:
+        lines.append(f"  shear cell              {info['n_particles']} grains, {info['n_frames']} frames, "
+                     f"core shear rate {cond.get('shear_rate_s', float('nan')):.2f} 1/s, "
+                     f"solid fraction {cond.get('solid_fraction', float('nan')):.3f}")
+    lines.append(f"  {'species':<12s}{'D (m2/s)':<22s}{'S (m2/s)':<22s}{'P (m2/s)':<22s}{'D/(gamma d^2)':<18s}plateau")
+    for name, sp in doc["species"].items():
+        lines.append(f"  {name:<12s}{_pm(sp.get('diffusion_m2_s')):<22s}{_pm(sp.get('shear_segregation_m2_s')):<22s}"
+                     f"{_pm(sp.get('percolation_m2_s')):<22s}{_pm(sp.get('diffusion_scaled'), '.3f'):<18s}"
+                     f"{'yes' if sp.get('plateau_reached') else 'NO'}")
+    checks = doc.get("cross_checks", {})
+    for key, label in (("green_kubo_vs_einstein", "Green-Kubo D vs Einstein D"),
+                       ("shear_segregation", "S vs shear-gradient cell"),
+                       ("percolation", "P vs gravity cell")):
+        check = checks.get(key)
+        if not check:
+            continue
+        if check.get("available") is False:
+            lines.append(f"  check {label:<28s}not available")
+            continue
+        verdict = {n: s.get("agree") for n, s in check.get("species", {}).items()}
+        lines.append(f"  check {label:<28s}" + ", ".join(
+            f"{n} {'agrees' if ok else 'disagrees' if ok is False else '-'}" for n, ok in verdict.items()))
+    warnings = doc.get("warnings", [])
+    lines.append(f"  warnings                {len(warnings)}" + "".join(f"\n    {w}" for w in warnings))
+    if figure_dir:
+        lines.append(f"  figures                 {figure_dir}")
+    lines.append(f"  wall time               {wall_time:.1f} s")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m coefficients", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("material", help="material name, recorded in the file (e.g. lytag_binary)")
+    p.add_argument("trajectory", help="plain shear-cell trajectory (results/dem/<material>/trajectory.h5)")
+    p.add_argument("output", help="coefficient file to write (.json)")
+    p.add_argument("--figures", metavar="DIR", help="draw vacf, msd, cost and cross_checks figures here")
+    p.add_argument("--shear-gradient", metavar="TRAJ.h5", help="shear-gradient cell: direct check of S")
+    p.add_argument("--gravity", metavar="TRAJ.h5", help="gravity cell: direct check of P")
+    p.add_argument("--blocks", type=int, default=analysis.N_BLOCKS, help="independent blocks (default %(default)s)")
+    p.add_argument("--no-cost", action="store_true", help="skip the cost curve (error against DEM cost)")
+    p.add_argument("--quiet", action="store_true", help="no progress")
+    a = p.parse_args(argv)
+    # the warnings are in the closing summary; log only errors, which would break a bar's line
+    logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(message)s")
+    paths = {str(a.trajectory): "shear cell"}
+    if a.shear_gradient:
+        paths[str(a.shear_gradient)] = "shear-gradient cell"
+    if a.gravity:
+        paths[str(a.gravity)] = "gravity cell"
+    bar = None if a.quiet else StageBar(a.material)
+    t0 = time.perf_counter()
+    for path in paths:
+        if not Path(path).is_file():
+            print(f"coefficients: trajectory {path} does not exist", file=sys.stderr)
+            return 2
+    stages = Stages(bar, a.shear_gradient, a.gravity, not a.no_cost, a.figures)
+    # the species (one Green-Kubo stage each), from the parameters and the first frame only
+    stages.species(list(read_trajectory(a.trajectory, frames=slice(0, 1)).parameters["species_names"]))
+    try:
+        with traced(stages, paths):
+            doc = run.compute_coefficients(a.material, a.trajectory, a.output, a.figures,
+                                           a.shear_gradient, a.gravity, a.blocks, with_cost=not a.no_cost)
+    except (ValueError, OSError) as err:
+        if bar and bar.tty:
+            sys.stderr.write("\n")
+        print(f"coefficients: {type(err).__name__}: {err}", file=sys.stderr)
+        return 1
+    stages.close()
+    print(closing_summary(doc, a.output, stages.info, time.perf_counter() - t0, a.figures))
+    return 0
+
 
 if __name__ == "__main__":
     sys.exit(main())
