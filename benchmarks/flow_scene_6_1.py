@@ -1,11 +1,20 @@
 """Scene 6.1 (paper section 6.1, Watson / Nedderman consistency test) with the momentum closure.
 
-Builds the hopper directly (H_cyl 0.94 m, D 0.65 m, flat bottom, d_out 0.065 m, phi_r 34 deg,
-rho_s 900 kg/m^3, phi_max 0.66, Q 0.98e-3 m^3/s, B 5 mm, drho/rho_fl 0.1), runs the discharge
-on the paper's 14 x 40 mesh (or --refine k), and writes the time series and the issue-3 numbers
-to results/benchmarks/flow_scene_6_1[_xk].{csv,json}:
+Runs the scene as `python -m continuum run` does: cases/consistency_6_1.yaml with
+physics.flow_closure = momentum and mesh.headroom_cells = 4 (the paper's 14 x 40 mesh plus four
+air rows), through `momentum_closure.simulate_momentum`, with `momentum_discharge.flow_diagnostics`
+sampled every `--sample-every` steps. Writes the time series and the issue-3 numbers to
+results/benchmarks/flow_scene_6_1[_xk][tag].{csv,json}:
 
     .venv/bin/python benchmarks/flow_scene_6_1.py [--refine 1] [--t-end 300]
+    .venv/bin/python benchmarks/flow_scene_6_1.py --paper-mode --tag _paper   # dt 1e-3 s,
+                                                     # viscosity and factorisation every step
+
+Targets (issue 3): outlet material rate Q +-1% while material remains above the outlet (from the
+moment the channel reaches the surface to 5 s before the stagnant-zone model's end), flowing-zone
+width at 0.47 m within 8% of the stagnant-zone model for t <= 160 s, stagnant speed below 1e-3
+of the outlet speed once the channel is open, discharge end within 8% of 250 s, volume balance
+1e-10. The end of discharge is the first time after which the material rate stays below Q / 2.
 """
 
 import argparse
@@ -20,117 +29,155 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from continuum.geometry import FillSurface, Hopper  # noqa: E402
-from continuum.grid import build_grid  # noqa: E402
-from continuum.momentum import MomentumSolver  # noqa: E402
-from continuum.momentum_discharge import discharge_end, run_discharge  # noqa: E402
-from continuum.stagnant import StagnantZoneModel  # noqa: E402
-from continuum.stress_at_rest import StressAtRest  # noqa: E402
-from continuum.viscosity import ViscosityParams  # noqa: E402
+from continuum.case import load_case  # noqa: E402
+from continuum.momentum_closure import (build_momentum_grid, build_momentum_solver,  # noqa: E402
+                                        simulate_momentum)
+from continuum.momentum_discharge import discharge_end, flow_diagnostics  # noqa: E402
+from continuum.run import build_model  # noqa: E402
 
-SCENE = dict(cylinder_height=0.94, diameter=0.65, outlet_diameter=0.065, repose_deg=34.0,
-             solid_density=900.0, max_packing=0.66, flow_rate=0.98e-3, B=0.005, dilation=0.1,
-             n_r=14, n_z=40, width_height=0.47)
+CASE = ROOT / "cases" / "consistency_6_1.yaml"
+WIDTH_HEIGHT = 0.47          # m, the paper's level
+WIDTH_TARGET, RATE_TARGET, STAGNANT_TARGET, END_TARGET = 0.08, 0.01, 1e-3, 0.08
+PAPER_END = 250.0            # s
 
 
-def build_scene(refine=1, viscosity=None, solver_options=None, **overrides):
-    """Grid, stagnant-zone model, initial fraction and momentum solver of scene 6.1.
-    `viscosity`: ViscosityParams overrides; `solver_options`: MomentumSolver keywords."""
-    s = dict(SCENE, **overrides)
-    R = 0.5 * s["diameter"]
-    n_z = s["n_z"] * refine
-    # Headroom: the paper's n_z cells span the fill; `headroom_cells` rows of air above it (same
-    # dz, wall extended) give material pushed up at the surface somewhere to go.
-    extra = s.get("headroom_cells", 2) * refine
-    dz = s["cylinder_height"] / n_z
-    hopper = Hopper(R, s["cylinder_height"] + extra * dz, 0.0, 0.5 * s["outlet_diameter"], R)
-    surface = FillSurface(s["cylinder_height"], 0.0, R)
-    grid = build_grid(hopper, surface, s["n_r"] * refine, n_z + extra)
-    repose = np.radians(s["repose_deg"])
-    model = StagnantZoneModel.build(hopper, surface, repose, s["B"], s["flow_rate"], s["dilation"])
-    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
-    phi0 = s["max_packing"] * grid.fill
-    rest = StressAtRest.build(hopper, surface, repose, s["solid_density"] * s["max_packing"])
-    params = ViscosityParams(repose, s["max_packing"], **(viscosity or {}))
-    solver = MomentumSolver(grid, s["solid_density"], params, tc, s["flow_rate"],
-                            initial_pressure=rest.mean_stress_on(grid), **(solver_options or {}))
-    return s, hopper, surface, grid, model, phi0, solver
+def scene_case(refine=1, headroom=4, overrides=None):
+    ov = {"physics.flow_closure": "momentum", "mesh.headroom_cells": headroom,
+          "mesh.refinement": refine}
+    ov.update(overrides or {})
+    return load_case(str(CASE), ov)
+
+
+def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_control=None):
+    """Run the scene; returns (summary dict, table columns dict). `outlet_control`: the
+    MomentumSolver's (default: its default)."""
+    grid = build_momentum_grid(case)
+    model = build_model(case)
+    solver = build_momentum_solver(case, grid, model)
+    if outlet_control is not None:
+        solver.outlet_control = outlet_control
+    t_end = t_end or 1.1 * model.discharge_end_time
+    packing = case.fill_solids_fraction
+    samples = {k: [] for k in ("t", "stagnant_ratio", "stagnant_ratio_outside_band", "width",
+                               "width_1e-3", "width_mask", "outlet_speedup")}
+    wall0 = time.perf_counter()
+
+    def monitor(t, solver, phi, flowing):
+        d = flow_diagnostics(solver, phi, flowing, WIDTH_HEIGHT, packing)
+        samples["t"].append(t)
+        samples["outlet_speedup"].append(solver.outlet_speedup)
+        for k, v in d.items():
+            samples[k].append(v)
+        if progress and len(samples["t"]) % 40 == 0:
+            print(f"t={t:7.2f} s  s={solver.outlet_speedup:.3f}  stagnant ratio="
+                  f"{d['stagnant_ratio']:.2e}  width={d['width_1e-3']:.3f}  "
+                  f"wall={time.perf_counter() - wall0:.0f} s", flush=True)
+
+    res = simulate_momentum(case, grid, model, None, t_end, monitor=monitor,
+                            monitor_every=sample_every, solver=solver)
+    st = res.stats
+    cols = {k: np.asarray(v, float) for k, v in samples.items()}
+    t = cols["t"]
+    # outlet material rate per sample interval, from the per-step outlet record
+    cum = np.concatenate([[0.0], np.cumsum(res.outlet_volume.sum(axis=1))])
+    times = np.concatenate([[0.0], res.times])
+    idx = np.searchsorted(times, t)
+    edges_t = np.concatenate([[0.0], times[idx]])
+    edges_v = np.concatenate([[0.0], cum[idx]])
+    rate = np.diff(edges_v) / np.diff(edges_t)
+    cols["outlet_material_rate"] = rate
+    cols["discharged"] = cum[idx]
+    model_width = model.level_width(WIDTH_HEIGHT, t)
+    cols["width_stagnant_model"] = model_width
+    Q = case.flow_rate
+    reach = model.channel_reaches_surface_time
+    t_model_end = model.discharge_end_time
+    remains = (t > reach) & (t < t_model_end - 5.0)
+    rate_err = np.abs(rate[remains] / Q - 1.0)
+    cmp_ = (t <= 160.0) & np.isfinite(cols["width_1e-3"]) & np.isfinite(model_width) & (t > reach)
+
+    def werr(key):
+        e = np.abs(cols[key][cmp_] / model_width[cmp_] - 1.0)
+        return (float(e.max()), float(e.mean()), float(t[cmp_][np.argmax(e)])) if e.size else (None,) * 3
+
+    in_1pct = np.abs(rate / Q - 1.0) <= RATE_TARGET
+    first_bad = t[~in_1pct & (t > reach)]
+    end = discharge_end(t, rate, Q)
+    after = t > reach + 1.0
+    initial = res.initial.sum()
+    balance = abs(initial - res.final.sum() - res.outlet_volume.sum()
+                  - sum(st["lost_through_top_m3"])) / initial
+    w3, w2, wm = werr("width_1e-3"), werr("width"), werr("width_mask")
+    ratio_after = cols["stagnant_ratio"][after]
+    summary = {
+        "scene": "6.1", "case": str(CASE.relative_to(ROOT)), "mesh": list(grid.shape[::-1]),
+        "refine": case.params["mesh"]["refinement"], "t_end_s": t_end,
+        "max_step_s": st["max_step_s"], "viscosity_interval": st["viscosity_interval"],
+        "outlet_control": st["outlet_control"], "steps": st["steps"],
+        "factorisations": st["factorisations"], "wall_time_s": st["wall_time_s"],
+        "ms_per_step": 1e3 * st["wall_time_s"] / st["steps"],
+        "channel_reaches_surface_model_s": reach,
+        "outlet_material_rate_rel_error_max_while_material_remains": float(rate_err.max()),
+        "outlet_material_rate_rel_error_median": float(np.median(rate_err)),
+        "material_rate_first_leaves_1pct_s": float(first_bad[0]) if first_bad.size else None,
+        "outlet_speedup_max_while_material_remains": float(cols["outlet_speedup"][remains].max()),
+        "outlet_speedup_max": st["outlet_speedup_max"],
+        "stagnant_speed_ratio_max_after_channel_reaches_top": float(ratio_after.max()),
+        "stagnant_speed_ratio_max_after_at_s": float(t[after][np.argmax(ratio_after)]),
+        "stagnant_speed_ratio_outside_band_max_after":
+            float(cols["stagnant_ratio_outside_band"][after].max()),
+        "stagnant_speed_ratio_max_before": float(cols["stagnant_ratio"][~after].max()),
+        "width_threshold_1e-3_rel_error_max_t_le_160": w3[0],
+        "width_threshold_1e-3_rel_error_mean_t_le_160": w3[1],
+        "width_threshold_1e-3_rel_error_max_at_s": w3[2],
+        "width_threshold_1e-2_rel_error_max_t_le_160": w2[0],
+        "width_threshold_1e-2_rel_error_mean_t_le_160": w2[1],
+        "width_tc_mask_rel_error_max_t_le_160": wm[0],
+        "discharge_end_s": end, "discharge_end_model_s": t_model_end,
+        "discharge_end_paper_s": PAPER_END,
+        "discharge_end_rel_error_vs_paper": (end / PAPER_END - 1.0) if np.isfinite(end) else None,
+        "discharge_end_rel_error_vs_model": (end / t_model_end - 1.0) if np.isfinite(end) else None,
+        "volume_balance_rel_error": balance, "solids_balance_rel_error": st["solids_balance_rel_error"],
+        "lost_through_top_m3": float(sum(st["lost_through_top_m3"])),
+        "species_phi_mismatch": st["species_phi_mismatch"],
+        "min_species_volume_m3": float(res.final.min()),
+        "python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    return summary, cols
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--refine", type=int, default=1)
     ap.add_argument("--t-end", type=float, default=None, help="s; default 1.1 x model end")
-    ap.add_argument("--sample-every", type=int, default=250)
+    ap.add_argument("--sample-every", type=int, default=250, help="steps between diagnostics")
     ap.add_argument("--headroom", type=int, default=4, help="rows of air above the fill")
-    ap.add_argument("--gamma-reg", type=float, default=None, help="1/s; default ViscosityParams")
+    ap.add_argument("--paper-mode", action="store_true",
+                    help="time.max_step_s 1e-3 and momentum.viscosity_interval 1")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="further case overrides (YAML values)")
+    ap.add_argument("--outlet-control", choices=("solids", "feeder", "bulk"), default=None,
+                    help="MomentumSolver outlet_control (default: the solver's)")
     ap.add_argument("--tag", default="", help="suffix of the output files")
-    ap.add_argument("--settling-speed", type=float, default=0.2,
-                    help="m/s, compaction of flowing material (0: off); default ~ sqrt(g d)")
     args = ap.parse_args(argv)
-    visc = {} if args.gamma_reg is None else {"gamma_reg": args.gamma_reg}
-    s, hopper, surface, grid, model, phi0, solver = build_scene(
-        args.refine, viscosity=visc, headroom_cells=args.headroom)
-    t_end = args.t_end or 1.1 * model.discharge_end_time
-
-    def progress(t, series, wall):
-        if len(series["t"]) % 20 == 0:
-            print(f"t={t:7.2f} s  material rate/Q={series['outlet_material_rate'][-1] / s['flow_rate']:.4f}"
-                  f"  stagnant ratio={series['stagnant_ratio'][-1]:.2e}"
-                  f" (outside band {series['stagnant_ratio_outside_band'][-1]:.2e})"
-                  f"  width={series['width'][-1]:.3f}  wall={wall:.0f} s", flush=True)
-
-    res = run_discharge(solver, phi0, t_end, s["width_height"], s["max_packing"],
-                        sample_every=args.sample_every, settling_speed=args.settling_speed,
-                        progress=progress)
-    t = res["t"]
-    model_width = model.level_width(s["width_height"], t)
-    reach = model.channel_reaches_surface_time
-    Q = s["flow_rate"]
-    t_model_end = model.discharge_end_time
-    remains = (t > reach) & (t < t_model_end - 5.0)
-    rate_err = np.abs(res["outlet_material_rate"][remains] / Q - 1.0)
-    # the paper's width comparison: t <= 160 s while the level holds a stagnant annulus
-    cmp_ = (t <= 160.0) & np.isfinite(res["width"]) & np.isfinite(model_width) & (t > reach)
-    width_rel = np.abs(res["width"][cmp_] / model_width[cmp_] - 1.0)
-    width3_rel = np.abs(res["width_1e-3"][cmp_] / model_width[cmp_] - 1.0)
-    mask_rel = np.abs(res["width_mask"][cmp_] / model_width[cmp_] - 1.0)
-    in_1pct = np.abs(res["outlet_material_rate"] / Q - 1.0) <= 0.01
-    first_bad = t[~in_1pct & (t > reach)]
-    end = discharge_end(t, res["outlet_material_rate"], Q)
-    after = t > reach + 1.0
-    summary = {
-        "scene": "6.1", "mesh": [grid.n_r, grid.n_z], "refine": args.refine,
-        "t_end_s": t_end, "headroom_cells": args.headroom, "gamma_reg_1_s": solver.params.gamma_reg,
-        "linear_solver": solver.linear_solver, "ms_per_step": 1e3 * res["wall_time"] / res["n_steps"], "settling_speed_m_s": args.settling_speed, "steps": res["n_steps"], "factorisations": res["n_factorisations"],
-        "wall_time_s": res["wall_time"],
-        "channel_reaches_surface_model_s": reach,
-        "outlet_volume_rate_rel_error_max": float(np.abs(res["outlet_volume_rate"] / Q - 1).max()),
-        "outlet_material_rate_rel_error_max_while_material_remains": float(rate_err.max()),
-        "outlet_material_rate_rel_error_median": float(np.median(rate_err)),
-        "stagnant_speed_ratio_max_after_channel_reaches_top": float(res["stagnant_ratio"][after].max()),
-        "stagnant_speed_ratio_outside_band_max_after": float(res["stagnant_ratio_outside_band"][after].max()),
-        "stagnant_speed_ratio_max_before": float(res["stagnant_ratio"][~after].max()),
-        "width_rel_error_max_t_le_160": float(width_rel.max()) if width_rel.size else None,
-        "width_rel_error_mean_t_le_160": float(width_rel.mean()) if width_rel.size else None,
-        "width_threshold_1e-3_rel_error_max_t_le_160": float(width3_rel.max()) if width3_rel.size else None,
-        "width_threshold_1e-3_rel_error_mean_t_le_160": float(width3_rel.mean()) if width3_rel.size else None,
-        "width_tc_mask_rel_error_max_t_le_160": float(mask_rel.max()) if mask_rel.size else None,
-        "material_rate_first_leaves_1pct_s": float(first_bad[0]) if first_bad.size else None,
-        "discharge_end_s": end, "discharge_end_model_s": t_model_end, "discharge_end_paper_s": 250.0,
-        "volume_balance_rel_error": res["balance_error"], "lost_through_top_m3": res["lost_top"],
-        "python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
-        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
-    }
+    import yaml
+    ov = {k: yaml.safe_load(v) for k, v in (x.split("=", 1) for x in args.set)}
+    if args.paper_mode:
+        ov.update({"time.max_step_s": 1e-3, "momentum.viscosity_interval": 1})
+    case = scene_case(args.refine, args.headroom, ov)
+    summary, cols = run_scene_6_1(case, args.t_end, args.sample_every,
+                                  outlet_control=args.outlet_control)
+    summary["overrides"] = ov
+    summary["paper_mode"] = bool(args.paper_mode)
     out = ROOT / "results" / "benchmarks"
     out.mkdir(parents=True, exist_ok=True)
     tag = ("" if args.refine == 1 else f"_x{args.refine}") + args.tag
-    cols = ["t", "dt", "outlet_volume_rate", "outlet_material_rate", "stagnant_ratio",
-            "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask", "inside",
-            "discharged"]
-    table = np.column_stack([res[c] for c in cols] + [model_width])
-    np.savetxt(out / f"flow_scene_6_1{tag}.csv", table, delimiter=",",
-               header=",".join(cols + ["width_stagnant_model"]), comments="")
+    names = ["t", "outlet_material_rate", "outlet_speedup", "stagnant_ratio",
+             "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask",
+             "width_stagnant_model", "discharged"]
+    np.savetxt(out / f"flow_scene_6_1{tag}.csv", np.column_stack([cols[c] for c in names]),
+               delimiter=",", header=",".join(names), comments="")
     (out / f"flow_scene_6_1{tag}.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=2))
 

@@ -46,11 +46,26 @@ Boundary conditions:
   u = 0 at the wall (ghost at half a cell on grid-aligned walls; stair-stepped at cut-cone faces,
   where only the fluxes see the exact open areas);
 * symmetry axis: u_r = 0, zero radial flux (the face area is zero);
-* outlet (bottom faces over r < r_out): material pulled out at a fixed velocity
-  u_z = -Q / A_out over the outlet's open area, so the outflow is exactly Q. Q is the controlled
+* outlet (bottom faces over r < r_out): material pulled out at a uniform velocity
+  u_z = -s Q / A_out over the outlet's open area, so the bulk outflow is s Q. Q is the controlled
   rate, or the free-fall correlation 0.58 g^0.5 d_out^2.5 (tan a)^-0.35 (`outlet_flow_rate`);
-  Q = 0 closes the outlet. The outlet keeps pulling Q once the material above it is gone (then
-  air leaves): the solids outflow is phi Q at the outlet faces, computed by the transport.
+  Q = 0 closes the outlet. The speed-up s (`outlet_control`):
+    - "bulk": s = 1, the bulk (solids + air) outflow is Q; once the cells over the outlet are
+      diluted the solids outflow is phi_out Q < phi_fill Q;
+    - "solids" (default): s = phi_fill Q / sum_i(|F_i| phi[0, i]), F_i the ring fluxes at
+      s = 1: the s that makes the solids outflow phi_fill Q (the controlled rate Q of *material*
+      at the fill packing), from the solids fraction of the bottom cells at the start of the
+      step (the transport's outlet face value, so the solids outflow of the step is exactly
+      phi_fill Q), bounded to [1, max_outlet_speedup] (default 2).
+  Why "solids" (a choice of ours; the paper says only that material is pulled out at a fixed
+  velocity): a controlled discharge is a feeder that removes granular material at Q; in the
+  one-fluid bulk the air that reaches the outlet cells is part of the bulk and would take a
+  share of a fixed bulk rate, so the *material* rate would follow the dilution of the bottom
+  cells rather than the feeder. The speed-up is what the air needs to pass the outlet as well.
+  The bound keeps the outlet finite when the outlet cells hold only air (end of discharge:
+  then the solids outflow is max_outlet_speedup phi_out Q and falls with phi_out). The factor s
+  enters only the right-hand side (the matrix does not depend on the outlet speed), so a change
+  of s costs no factorisation. `outlet_speedup` holds s of the last step.
 * top: open to air as above.
 
 Known limitation (inherent in an incompressible bulk): until the channel of T_c <= t reaches
@@ -125,7 +140,8 @@ class MomentumSolver:
     def __init__(self, grid, solid_density, viscosity, critical_time, flow_rate,
                  air_density=1.2, gravity=GRAVITY, max_step=1e-3, cfl=0.5,
                  viscosity_interval=20, viscosity_relaxation=0.3, initial_pressure=None,
-                 linear_solver="banded"):
+                 linear_solver="banded", outlet_control="solids", outlet_packing=None,
+                 max_outlet_speedup=2.0):
         self.grid = grid
         self.rho_s = float(solid_density)
         self.rho_air = float(air_density)
@@ -139,6 +155,16 @@ class MomentumSolver:
         if linear_solver not in ("banded", "splu"):
             raise ValueError(f"linear_solver {linear_solver!r}: expected 'banded' or 'splu'")
         self.linear_solver = linear_solver
+        if outlet_control not in ("solids", "bulk", "feeder"):
+            raise ValueError(f"outlet_control {outlet_control!r}: expected 'solids', 'feeder' "
+                             "or 'bulk'")
+        if not max_outlet_speedup >= 1.0:
+            raise ValueError(f"max_outlet_speedup {max_outlet_speedup!r}: expected >= 1")
+        self.outlet_control = outlet_control
+        self.outlet_packing = float(viscosity.max_packing if outlet_packing is None
+                                    else outlet_packing)
+        self.max_outlet_speedup = float(max_outlet_speedup)
+        self.outlet_speedup = 1.0
         self._pattern = None
         n_z, n_r = grid.shape
         self.dr, self.dz = float(grid.dr), float(grid.dz)
@@ -149,10 +175,12 @@ class MomentumSolver:
         self.flow_rate = float(flow_rate)
         total_outlet = float(grid.outlet_area.sum())
         speed = self.flow_rate / total_outlet if total_outlet > 0 else 0.0
-        self.outlet_speed = speed                       # m/s, pulled over the outlet
-        self.bottom_flux = -speed * grid.outlet_area    # m^3/s per ring, negative (out)
+        self.outlet_speed = speed                       # m/s, pulled over the outlet at s = 1
+        self._flux_q = -speed * grid.outlet_area        # m^3/s per ring at s = 1, negative (out)
         ring_area = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2)
-        self.bottom_speed = self.bottom_flux / ring_area   # ring-mean u_z at z = 0, m/s
+        self._speed_q = self._flux_q / ring_area        # ring-mean u_z at z = 0 at s = 1, m/s
+        self.bottom_flux = self._flux_q.copy()          # of the current step (s times the above)
+        self.bottom_speed = self._speed_q.copy()
 
         self.u_r = np.zeros((n_z, n_r + 1))
         self.u_z = np.zeros((n_z + 1, n_r))
@@ -195,8 +223,8 @@ class MomentumSolver:
         g = self.grid
         rows, cols, vals, rhs_b = mk.assemble(
             g.r_faces, self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id, self.uz_id,
-            self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z, self.bottom_flux,
-            self.bottom_speed)
+            self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z,
+            np.zeros_like(self._flux_q), np.zeros_like(self._speed_q))   # outlet: `step`
         if self.linear_solver == "banded":
             self._factor_banded(rows, cols, vals)
         else:
@@ -278,10 +306,18 @@ class MomentumSolver:
             self._factor(self.mu_b, rho, dt)
             self._flowing_fact = flowing
         g = self.grid
+        ring = self._outlet_factors(phi)
+        self.bottom_flux = ring * self._flux_q
+        self.bottom_speed = ring * self._speed_q
+        self.outlet_speedup = s = float(self.bottom_flux.sum() / self._flux_q.sum()) \
+            if self.flow_rate > 0.0 else 1.0
+        self.u_z[0] = self.bottom_speed
+        boundary = self._rhs_boundary + mk.outlet_rhs(
+            g.volume, self.dz, self.uz_id, self.p_id, self.n_unknowns, self._mu_fact,
+            self.bottom_flux, self.bottom_speed)
         rhs = mk.momentum_rhs(self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id,
                               self.uz_id, self.n_unknowns, self._rho_fact, rho, dt,
-                              self.gravity, self.u_r, self.u_z, self.bottom_speed,
-                              self._rhs_boundary)
+                              self.gravity, self.u_r, self.u_z, self.bottom_speed, boundary)
         b = self._scale * rhs
         y, residual = self._solve(b)
         x = self._scale * y
@@ -300,11 +336,41 @@ class MomentumSolver:
                                         self.dz, self.bottom_speed)
         self._steps_since_factor += 1
         self.n_steps += 1
-        stats = {"dt": dt, "refactored": refactor, "n_factorisations": self.n_factorisations,
+        stats = {"dt": dt, "refactored": refactor, "outlet_speedup": s, "n_factorisations": self.n_factorisations,
                  "linear_residual": residual, "flux_imbalance": imbalance,
                  "mu_flowing_mean": self.mu_mean, "n_flowing": int(flowing.sum()),
                  "flowing": flowing, "mu_gran": self.mu_gran}
         return self.F_r, self.F_z, self.u_r, self.u_z, self.p, self.mu_b, stats
+
+    def _outlet_factors(self, phi):
+        """Per-ring factors of the outlet speed over Q / A_out for the solids fraction phi
+        (module docstring, `outlet_control`)."""
+        n = len(self._flux_q)
+        if self.outlet_control == "bulk" or self.flow_rate == 0.0:
+            return np.ones(n)
+        q = -self._flux_q                                    # ring bulk rates at s = 1, m^3/s
+        target = self.outlet_packing * self.flow_rate        # solids rate, m^3/s
+        cap = self.max_outlet_speedup
+        if self.outlet_control == "solids":
+            w = np.ones(n)
+        else:                                                # feeder: pull where material is
+            w = np.clip(phi[0] / self.outlet_packing, 0.0, 1.0)
+        # smallest s >= 1 with sum_i q_i min(s w_i, cap) phi_i = target (monotone in s)
+        def solids(s):
+            return float(np.dot(q, np.minimum(s * w, cap) * phi[0]))
+        if solids(1.0) >= target:
+            return np.minimum(w, cap)
+        lo, hi = 1.0, cap / max(float(w[q > 0].min(initial=1.0)), 1e-300)
+        hi = min(hi, cap * 1e6)
+        if solids(hi) <= target:
+            return np.minimum(hi * w, cap)
+        for _ in range(60):                                  # bisection to round-off
+            mid = 0.5 * (lo + hi)
+            if solids(mid) < target:
+                lo = mid
+            else:
+                hi = mid
+        return np.minimum(hi * w, cap)
 
     def _update_viscosity(self, phi, t):
         """New mu_gran from the Drucker-Prager law at the current p and strain rate, relaxed

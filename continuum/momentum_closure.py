@@ -18,10 +18,10 @@ One step t -> t + dt:
 2. solids: phi <- phi - dt/V div(F phi_f), phi_f the bounded TVD (van Leer) face value of
    `advection.composition_faces` (zero on inflow through the outlet or the open top: air
    carries no solids);
-3. species: `transport.species_step` with the *material* fluxes Fm = F phi_f / phi_fill (the
-   same face phi as step 2, so sum_k of the species update is the phi update times V/phi_fill),
-   loss = 0, target = -1 (no avalanche: the momentum flow moves the surface itself), plus the
-   segregation fluxes J of `continuum.segregation` (paper eq 1) on faces between flowing cells
+3. species: `limited_species_step` with the *material* fluxes Fm = F phi_f / phi_fill (the
+   same face phi as step 2, so sum_k of the species update is the phi update times V/phi_fill;
+   no avalanche: the momentum flow moves the surface itself), the TVD face compositions limited
+   so that no species volume can turn negative, plus the segregation fluxes J of `continuum.segregation` (paper eq 1) on faces between flowing cells
    holding material, with the strain rate |gamma_dot| = sqrt(2 D':D') of the momentum solver's
    own velocities (`momentum_kernels.strain_rate`, the field its viscosity law uses). The
    fluxes are per unit of bulk material (the paper's eq 1 in a full cell); a face carries them
@@ -33,9 +33,14 @@ One step t -> t + dt:
 4. compaction (`settle_species`): in flowing cells solids fall into a partly filled cell below
    at the hindered-settling rate v A phi_up (1 - phi_low / phi_fill) dt, carrying the upper
    cell's composition; air is displaced upwards. See "Why compaction" below.
-Steps 2-4 are one numba kernel (`transport_step`). When a species volume would turn negative
-(the product of two limited face values, phi_f c_f, is not TVD for m[k] itself), the transport of
-that momentum step is repeated in 2, 4, ... equal sub-steps with the same divergence-free F.
+Steps 2-4 are one numba kernel (`transport_step`). The momentum step's dt comes from the
+previous step's fluxes; when the new fluxes' Courant number exceeds 1/2 (the bound under which
+the transport of phi is TVD and the species limiter is positive) the transport of that step runs
+in n equal sub-steps with the same divergence-free F.
+
+Outlet: by default the solver pulls the bulk at s Q with the speed-up s >= 1 that makes the
+solids outflow phi_fill Q (`continuum.momentum`, "outlet"), at most max_outlet_speedup (2);
+stats record its largest value and the number of steps with s > 1.
 
 Time step: the largest of max_step 2^-n (n = 0, 1, ...) below the transport Courant bound
 (sum of outgoing F) dt / V <= cfl and the explicit segregation bound
@@ -99,15 +104,15 @@ from continuum.fill import initial_composition
 from continuum.geometry import Hopper
 from continuum.grid import build_grid
 from continuum.momentum import MomentumDivergence, MomentumSolver
+from continuum.momentum_kernels import cfl_time_step
 from continuum.segregation import segregation_fluxes
 from continuum.stress_at_rest import StressAtRest
-from continuum.transport import species_step
 from continuum.viscosity import ViscosityParams
 
 DEFAULT_MAX_STEP = 1e-3          # s, the paper's largest step
 POSITIVITY_TOLERANCE = 1e-13     # relative to the largest cell volume: round-off
 SEGREGATION_MIN_FILL = 1e-3     # M / V below which a cell takes no segregation flux (air crumbs)
-MAX_SUBSTEP_HALVINGS = 6         # transport sub-steps up to 2^6 per momentum step
+TVD_COURANT = 0.5                # Courant bound of the bounded transport (advection.py)
 PROGRESS_TICKS = 50
 LIMITS = ("courant", "segregation", "max_step", "end")
 
@@ -153,7 +158,8 @@ def build_momentum_solver(case, grid, model):
                           gravity=case.params["discharge"]["gravity_m_s2"], max_step=max_step,
                           cfl=cfl, viscosity_interval=mo["viscosity_interval"],
                           viscosity_relaxation=mo["viscosity_relaxation"],
-                          initial_pressure=rest.mean_stress_on(grid))
+                          initial_pressure=rest.mean_stress_on(grid),
+                          outlet_packing=case.fill_solids_fraction)
 
 
 # -- kernels --------------------------------------------------------------------------------------
@@ -193,10 +199,155 @@ def settle_species(m, phi, volume, area_z, flowing, packing, speed, dt):
 
 
 @njit(cache=True)
+def positive_compositions(m):
+    """(c, has): c[k] = max(m[k], 0) / sum_l max(m[l], 0) where that sum is > 0 (has), else 0;
+    0 <= c <= 1 and sum_k c[k] = 1 in every cell holding material."""
+    n_k, n_z, n_r = m.shape
+    c = np.zeros((n_k, n_z, n_r))
+    has = np.zeros((n_z, n_r), dtype=np.bool_)
+    for j in range(n_z):
+        for i in range(n_r):
+            total = 0.0
+            for k in range(n_k):
+                if m[k, j, i] > 0.0:
+                    total += m[k, j, i]
+            if total > 0.0:
+                has[j, i] = True
+                for k in range(n_k):
+                    if m[k, j, i] > 0.0:
+                        c[k, j, i] = m[k, j, i] / total
+    return c, has
+
+
+@njit(cache=True)
+def limited_species_step(m, Fm_r, Fm_z, J_r, J_z, dt):
+    """Positivity-preserving species step with the material fluxes Fm (m^3/s of bulk material,
+    F phi_f / phi_fill) and the segregation fluxes J (sum to zero over species on each face).
+
+    Each face carries species k as T_k = dt [Fm (c_U,k + a (c_f,k - c_U,k)) + a J_k]: the
+    upwind composition c_U plus a share a in [0, 1] of the correction to the bounded TVD face
+    composition c_f (`advection.composition_faces`, sum_k c_f,k = 1) and of the segregation
+    flux. The share is a zero-sided Zalesak limiter: per cell, with O = dt sum_out |Fm| the
+    material leaving by the upwind part, the room for corrections of species k is
+    A_k = m_k - c_k O = c_k (M - O) >= 0, their demand D_k is the sum of the positive outgoing
+    corrections and segregation fluxes, and R = min_k min(1, A_k / D_k); a face takes the smaller
+    R of its two cells. Then m_new[k] >= m_k - c_k O - R D_k >= 0 for every species (inflows and
+    reduced outflows only add; each face's share c_U + a (c_f - c_U) is a convex combination of
+    non-negative compositions), provided O <= M, which the bounded transport of phi guarantees
+    at a Courant number <= 1/2 (phi_f <= 2 phi_U on outflow faces; `_transport` sub-steps to
+    it). Because sum_k (c_U,k + a (c_f,k - c_U,k)) = 1 and sum_k J_k = 0 on every face, the
+    species update sums to the update of phi times V / phi_fill whatever a is: the identity
+    sum_k m[k] = phi V / phi_fill is kept and nothing is clipped. Where no bound binds (a = 1)
+    this is the TVD scheme of `transport.species_step`.
+
+    Compositions are those of the non-negative parts of m (`positive_compositions`): a cell
+    emptied to round-off holds species volumes of ~1e-19 m^3 of either sign, whose quotient
+    m_k / M is meaningless (|c| ~ 1e13 seen); with c_k = max(m_k, 0) / sum_l max(m_l, 0) a
+    round-off negative never leaves its cell, so it cannot grow, and nothing is clipped.
+
+    Why not the plain product phi_f c_f: both factors are TVD-limited, up to 2 phi_U and 2 c_U
+    on an outflow face, so a species can lose up to twice what it holds in a partly filled
+    interface cell (scene 6.2 stopped at 19.7 s on a negative species volume).
+
+    Returns (m_new, outlet (k,), top (k,) bulk material m^3 through the outlet / the open top,
+    number of faces with a < 1)."""
+    n_k, n_z, n_r = m.shape
+    c, has = positive_compositions(m)
+    c_r, c_z = composition_faces(c, has, Fm_r, Fm_z)
+    out = np.zeros((n_z, n_r))                 # O: material leaving by the upwind part, m^3
+    demand = np.zeros((n_k, n_z, n_r))
+    for j in range(n_z):
+        for i in range(1, n_r):
+            f = Fm_r[j, i]
+            iu = i - 1 if f > 0.0 else i
+            if f != 0.0:
+                out[j, iu] += dt * abs(f)
+            for k in range(n_k):
+                corr = dt * abs(f) * (c_r[k, j, i] - c[k, j, iu])
+                if corr > 0.0:
+                    demand[k, j, iu] += corr
+                x = dt * J_r[k, j, i]
+                if x > 0.0:
+                    demand[k, j, i - 1] += x
+                elif x < 0.0:
+                    demand[k, j, i] -= x
+    for j in range(n_z + 1):
+        for i in range(n_r):
+            f = Fm_z[j, i]
+            if f == 0.0:
+                continue
+            ju = j - 1 if f > 0.0 else j
+            if ju < 0 or ju >= n_z:                # entering through the outlet or the top
+                continue
+            out[ju, i] += dt * abs(f)
+            for k in range(n_k):
+                corr = dt * abs(f) * (c_z[k, j, i] - c[k, ju, i])
+                if corr > 0.0:
+                    demand[k, ju, i] += corr
+    for j in range(1, n_z):
+        for i in range(n_r):
+            for k in range(n_k):
+                x = dt * J_z[k, j, i]
+                if x > 0.0:
+                    demand[k, j - 1, i] += x
+                elif x < 0.0:
+                    demand[k, j, i] -= x
+    R = np.ones((n_z, n_r))
+    for j in range(n_z):
+        for i in range(n_r):
+            for k in range(n_k):
+                if demand[k, j, i] > 0.0:
+                    room = max(m[k, j, i] - c[k, j, i] * out[j, i], 0.0)
+                    if room < demand[k, j, i]:
+                        R[j, i] = min(R[j, i], room / demand[k, j, i])
+    m_new = m.copy()
+    outlet = np.zeros(n_k)
+    top = np.zeros(n_k)
+    limited = 0
+    for j in range(n_z):
+        for i in range(1, n_r):
+            f = Fm_r[j, i]
+            a = min(R[j, i - 1], R[j, i])
+            iu = i - 1 if f > 0.0 else i
+            if a < 1.0 and (f != 0.0 or J_r[0, j, i] != 0.0):
+                limited += 1
+            for k in range(n_k):
+                T = dt * (f * (c[k, j, iu] + a * (c_r[k, j, i] - c[k, j, iu])) + a * J_r[k, j, i])
+                m_new[k, j, i - 1] -= T
+                m_new[k, j, i] += T
+    for j in range(n_z + 1):
+        for i in range(n_r):
+            f = Fm_z[j, i]
+            if j == 0 or j == n_z:
+                jin = 0 if j == 0 else n_z - 1
+                leaving = f < 0.0 if j == 0 else f > 0.0
+                if not leaving:
+                    continue
+                for k in range(n_k):
+                    T = dt * abs(f) * c[k, jin, i]          # the face value is the inside cell's
+                    m_new[k, jin, i] -= T
+                    if j == 0:
+                        outlet[k] += T
+                    else:
+                        top[k] += T
+                continue
+            a = min(R[j - 1, i], R[j, i])
+            ju = j - 1 if f > 0.0 else j
+            if a < 1.0 and (f != 0.0 or J_z[0, j, i] != 0.0):
+                limited += 1
+            for k in range(n_k):
+                T = dt * (f * (c[k, ju, i] + a * (c_z[k, j, i] - c[k, ju, i])) + a * J_z[k, j, i])
+                m_new[k, j - 1, i] -= T
+                m_new[k, j, i] += T
+    return m_new, outlet, top, limited
+
+
+@njit(cache=True)
 def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, packing,
                    gamma, flowing, D, S, P, d, scaled, segregating, settling_speed, dt):
-    """Steps 2-4 of the module docstring over dt. Returns (phi_new, m_new, outlet (k,) bulk
-    material m^3, top (k,) bulk material m^3 lost through the open top, solids out m^3)."""
+    """Steps 2-4 of the module docstring over dt (at a Courant number <= 1/2). Returns
+    (phi_new, m_new, outlet (k,) bulk material m^3, top (k,) bulk material m^3 lost through the
+    open top, solids out m^3, faces limited by `limited_species_step`)."""
     n_k, n_z, n_r = m.shape
     q_r, q_z = composition_faces(phi.reshape((1, n_z, n_r)), open_cell, F_r, F_z)
     G_r = F_r * q_r[0]
@@ -215,20 +366,12 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
     M = np.zeros((n_z, n_r))
     for k in range(n_k):
         M += m[k]
-    top = np.zeros(n_k)
-    for i in range(n_r):
-        if Fm_z[n_z, i] > 0.0 and M[n_z - 1, i] > 0.0:
-            for k in range(n_k):
-                top[k] += dt * Fm_z[n_z, i] * m[k, n_z - 1, i] / M[n_z - 1, i]
     if segregating:
-        c = np.zeros((n_k, n_z, n_r))
+        c, _ = positive_compositions(m)
         active = np.zeros((n_z, n_r), dtype=np.bool_)
         for j in range(n_z):
             for i in range(n_r):
-                if M[j, i] > 0.0:
-                    active[j, i] = flowing[j, i] and M[j, i] >= SEGREGATION_MIN_FILL * volume[j, i]
-                    for k in range(n_k):
-                        c[k, j, i] = m[k, j, i] / M[j, i]
+                active[j, i] = flowing[j, i] and M[j, i] >= SEGREGATION_MIN_FILL * volume[j, i]
         J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
         # the fluxes are per unit of bulk material: a face carries them on its material part,
         # the smaller fill fraction M / V of its two cells (a partly filled cell at the
@@ -248,11 +391,10 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
     else:
         J_r = np.zeros((n_k, n_z, n_r + 1))
         J_z = np.zeros((n_k, n_z + 1, n_r))
-    m_new, outlet = species_step(m, M, np.zeros((n_z, n_r)), Fm_r, Fm_z, J_r, J_z, -1,
-                                 np.zeros(n_r), dt)
+    m_new, outlet, top, limited = limited_species_step(m, Fm_r, Fm_z, J_r, J_z, dt)
     if settling_speed > 0.0:
         settle_species(m_new, phi_new, volume, area_z, flowing, packing, settling_speed, dt)
-    return phi_new, m_new, outlet, top, solids_out
+    return phi_new, m_new, outlet, top, solids_out, limited
 
 
 @njit(cache=True)
@@ -288,11 +430,13 @@ def _coefficient_arrays(coefficients, n_k):
 
 
 def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=(), progress=None,
-                      solver=None):
+                      solver=None, monitor=None, monitor_every=0):
     """Run the discharge with the momentum closure to `end_time` (s). Returns a DischargeResult
     (see the module docstring). `coefficients`: a `coefficients_source.Coefficients` or None
     (no segregation); `solver`: a prepared MomentumSolver (default `build_momentum_solver`);
-    `progress(t, end_time)` is called at 2% ticks and at snapshot times."""
+    `progress(t, end_time)` is called at 2% ticks and at snapshot times; `monitor(t, solver, phi,
+    flowing)` (diagnostics, e.g. `momentum_discharge.flow_diagnostics`) after every
+    `monitor_every`-th step (0: never). Neither changes the step sequence."""
     start = time.perf_counter()
     if solver is None:
         solver = build_momentum_solver(case, grid, model)
@@ -316,7 +460,8 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     lost_top = np.zeros(n_k)
     solids_out = 0.0
     max_residual = max_imbalance = max_mismatch = 0.0
-    substep_steps = 0
+    substep_steps = limited_faces = speedup_steps = 0
+    max_speedup = 1.0
     snap_set = sorted({float(x) for x in snapshot_times})
     ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist())   # always: same steps either way
     stops = sorted({x for x in snap_set if 0.0 < x < end_time} | {float(end_time)} | ticks)
@@ -356,10 +501,14 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
             gamma = solver.gamma_dot
             max_residual = max(max_residual, st["linear_residual"])
             max_imbalance = max(max_imbalance, st["flux_imbalance"])
-            phi, m, out_k, top_k, s_out, n_sub = _transport(
+            phi, m, out_k, top_k, s_out, n_sub, n_lim = _transport(
                 phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
                 segregating, settling, dt, vol_max, t)
             substep_steps += n_sub > 1
+            limited_faces += n_lim
+            speedup = solver.outlet_speedup
+            max_speedup = max(max_speedup, speedup)
+            speedup_steps += speedup > 1.0
             t = stop if land else t + dt
             lost_top += top_k
             solids_out += s_out
@@ -371,6 +520,8 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                 capacity *= 2
             rec_t[n_rec], rec_dt[n_rec], rec_out[n_rec], rec_limit[n_rec] = t, dt, out_k, limit
             n_rec += 1
+            if monitor is not None and monitor_every > 0 and n_rec % monitor_every == 0:
+                monitor(t, solver, phi, flowing)
         max_mismatch = max(max_mismatch, species_phi_mismatch(m, phi, volume, packing))
         if stop in snap_set:
             snaps[stop] = _momentum_snapshot(m, flowing, solver.F_r, solver.F_z, gamma, solver.p,
@@ -391,6 +542,9 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
         "cfl": solver.cfl, "max_linear_residual": max_residual,
         "max_flux_imbalance": max_imbalance, "species_phi_mismatch": max_mismatch,
         "steps_with_transport_substeps": int(substep_steps),
+        "species_limited_face_steps": int(limited_faces),
+        "outlet_control": solver.outlet_control, "outlet_speedup_max": float(max_speedup),
+        "steps_with_outlet_speedup": int(speedup_steps),
         "lost_through_top_m3": lost_top.tolist(),
         "solids_balance_rel_error": (abs(final_solids + solids_out + packing * lost_top.sum()
                                          - initial_solids) / initial_solids
@@ -405,32 +559,31 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
 
 def _transport(phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
                segregating, settling, dt, vol_max, t):
-    """transport_step over dt, in 2^n equal sub-steps (same F) when a species would go negative."""
-    tol = -POSITIVITY_TOLERANCE * vol_max
-    for halvings in range(MAX_SUBSTEP_HALVINGS + 1):
-        n_sub = 1 << halvings
-        h = dt / n_sub
-        ph, mm = phi, m
-        out = np.zeros(m.shape[0])
-        top = np.zeros(m.shape[0])
-        s_out = 0.0
-        ok = True
-        for _ in range(n_sub):
-            ph, mm, o, tp_, so = transport_step(ph, mm, F_r, F_z, grid.volume, open_cell,
-                                                grid.area_r, grid.area_z, grid.dr, grid.dz,
-                                                packing, gamma, flowing, D, S, P, d, scaled,
-                                                segregating, settling, h)
-            out += o
-            top += tp_
-            s_out += so
-            if mm.min() < tol or not np.isfinite(mm).all():
-                ok = False
-                break
-        if ok:
-            return ph, mm, out, top, s_out, n_sub
-    k, j, i = np.unravel_index(int(np.argmin(np.where(np.isfinite(mm), mm, -np.inf))), mm.shape)
-    raise SolverError(f"t = {t + dt:.6g} s: species {k} volume {mm[k, j, i]:.3g} m^3 negative in "
-                      f"cell (j={j}, i={i}) after {1 << MAX_SUBSTEP_HALVINGS} transport sub-steps")
+    """transport_step over dt, in n equal sub-steps (same F) so that the Courant number of the
+    step's own fluxes is <= TVD_COURANT (dt came from the previous step's fluxes)."""
+    dt_tvd = cfl_time_step(F_r, F_z, grid.volume, TVD_COURANT)
+    n_sub = max(1, int(np.ceil(dt / dt_tvd * (1.0 - 1e-12)))) if np.isfinite(dt_tvd) else 1
+    h = dt / n_sub
+    ph, mm = phi, m
+    out = np.zeros(m.shape[0])
+    top = np.zeros(m.shape[0])
+    s_out = 0.0
+    limited = 0
+    for _ in range(n_sub):
+        ph, mm, o, tp_, so, lim = transport_step(ph, mm, F_r, F_z, grid.volume, open_cell,
+                                                 grid.area_r, grid.area_z, grid.dr, grid.dz,
+                                                 packing, gamma, flowing, D, S, P, d, scaled,
+                                                 segregating, settling, h)
+        out += o
+        top += tp_
+        s_out += so
+        limited += lim
+    if mm.min() < -POSITIVITY_TOLERANCE * vol_max or not np.isfinite(mm).all():
+        k, j, i = np.unravel_index(int(np.argmin(np.where(np.isfinite(mm), mm, -np.inf))),
+                                   mm.shape)
+        raise SolverError(f"t = {t + dt:.6g} s: species {k} volume {mm[k, j, i]:.3g} m^3 "
+                          f"negative in cell (j={j}, i={i})")
+    return ph, mm, out, top, s_out, n_sub, limited
 
 
 def _momentum_snapshot(m, flowing, F_r, F_z, gamma, p, mu_b, grid):

@@ -85,6 +85,34 @@ def band_cells(flowing):
     return nb & ~flowing
 
 
+def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_threshold=1e-2):
+    """The issue-3 numbers of the solver's current velocity field (module docstring):
+    stagnant_ratio, stagnant_ratio_outside_band (speed over the outlet speed Q / A_out at s = 1),
+    width, width_1e-3 (speed thresholds flow_threshold and 1e-3 of the outlet speed) and
+    width_mask (the flowing mask), m, at `width_height` (NaN once the wall ring there is empty)."""
+    grid = solver.grid
+    u_out = solver.outlet_speed
+    speed = solver.cell_speed()
+    material = phi > 0.5 * max_packing
+    stagnant = material & ~flowing
+    band = band_cells(flowing)
+    ratio = speed[stagnant].max() / u_out if stagnant.any() else 0.0
+    outside = stagnant & ~band
+    ratio_out = speed[outside].max() / u_out if outside.any() else 0.0
+    # the level still holds a stagnant annulus while the wall ring is filled there
+    j_lvl = int(np.searchsorted(grid.z_faces, width_height) - 1)
+    if phi[min(j_lvl + 1, grid.n_z - 1), -1] > 0.5 * max_packing:
+        lvl = level_speed(speed, grid, width_height)
+        w = speed_width(lvl, grid.r_centers, flow_threshold * u_out)
+        w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
+        wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
+                         grid.r_centers, 0.5)
+    else:
+        w = w3 = wm = np.nan
+    return {"stagnant_ratio": ratio, "stagnant_ratio_outside_band": ratio_out, "width": w,
+            "width_1e-3": w3, "width_mask": wm}
+
+
 def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=100,
                   flow_threshold=1e-2, settling_speed=None, progress=None):
     """Run the momentum-closure discharge from solids fraction phi0 to t_end (s).
@@ -96,14 +124,12 @@ def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=1
     discharged = 0.0
     lost_top = 0.0
     t, dt = 0.0, solver.max_step
-    u_out = solver.outlet_speed
     series = {k: [] for k in ("t", "dt", "outlet_volume_rate", "outlet_material_rate",
                               "stagnant_ratio", "stagnant_ratio_outside_band", "width",
                               "width_1e-3", "width_mask", "inside", "discharged", "n_flowing")}
     last_discharged, last_t = 0.0, 0.0
     wall0 = time.perf_counter()
     n = 0
-    wall_r = grid.r_centers[-1]
     while t < t_end - 1e-12:
         dt = min(dt, t_end - t)
         F_r, F_z, u_r, u_z, p, mu_b, stats = solver.step(phi, t, dt)
@@ -119,32 +145,16 @@ def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=1
         t += dt
         n += 1
         if n % sample_every == 0 or t >= t_end - 1e-12:
-            speed = solver.cell_speed()
-            material = phi > 0.5 * max_packing
-            flowing = stats["flowing"]
-            stagnant = material & ~flowing
-            band = band_cells(flowing)
-            ratio = speed[stagnant].max() / u_out if stagnant.any() else 0.0
-            outside = stagnant & ~band
-            ratio_out = speed[outside].max() / u_out if outside.any() else 0.0
-            # the level still holds a stagnant annulus while the wall ring is filled there
-            j_lvl = int(np.searchsorted(grid.z_faces, width_height) - 1)
-            filled_at_wall = phi[min(j_lvl + 1, grid.n_z - 1), -1] > 0.5 * max_packing
-            if filled_at_wall:
-                lvl = level_speed(speed, grid, width_height)
-                w = speed_width(lvl, grid.r_centers, flow_threshold * u_out)
-                w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
-                wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
-                                 grid.r_centers, 0.5)
-            else:
-                w = w3 = wm = np.nan
+            diag = flow_diagnostics(solver, phi, stats["flowing"], width_height, max_packing,
+                                    flow_threshold)
             rate = (discharged - last_discharged) / (t - last_t) / max_packing
             last_discharged, last_t = discharged, t
             for k, v in (("t", t), ("dt", dt), ("outlet_volume_rate", -F_z[0].sum()),
-                         ("outlet_material_rate", rate), ("stagnant_ratio", ratio),
-                         ("stagnant_ratio_outside_band", ratio_out), ("width", w),
-                         ("width_1e-3", w3),
-                         ("width_mask", wm), ("inside", float(np.sum(phi * grid.volume))),
+                         ("outlet_material_rate", rate), ("stagnant_ratio", diag["stagnant_ratio"]),
+                         ("stagnant_ratio_outside_band", diag["stagnant_ratio_outside_band"]),
+                         ("width", diag["width"]), ("width_1e-3", diag["width_1e-3"]),
+                         ("width_mask", diag["width_mask"]),
+                         ("inside", float(np.sum(phi * grid.volume))),
                          ("discharged", discharged), ("n_flowing", stats["n_flowing"])):
                 series[k].append(v)
             if progress is not None:

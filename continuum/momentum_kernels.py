@@ -216,6 +216,24 @@ def assemble(r_faces, dr, dz, area_r, area_z, volume, ur_id, uz_id, p_id, n_unkn
 
 
 @njit(cache=True)
+def outlet_rhs(volume, dz, uz_id, p_id, n_unknowns, mu, bottom_flux, bottom_speed):
+    """The part of the right-hand side that `assemble` derives from the prescribed bottom
+    velocities and fluxes (same coefficients): the viscous coupling of the first interior u_z
+    face to the bottom face, and the prescribed flux in the bottom cells' continuity rows.
+    Linear in the bottom data, so the outlet can change from step to step without a new
+    factorisation (call `assemble` with zero bottom data and add this)."""
+    n_z, n_r = volume.shape
+    rhs = np.zeros(n_unknowns)
+    for i in range(n_r):
+        k = uz_id[1, i] if n_z > 1 else -1
+        if k >= 0:
+            rhs[k] += mu[0, i] * (volume[0, i] / dz) / dz * bottom_speed[i]
+        if p_id[0, i] >= 0:
+            rhs[p_id[0, i]] += -bottom_flux[i]
+    return rhs
+
+
+@njit(cache=True)
 def momentum_rhs(dr, dz, area_r, area_z, volume, ur_id, uz_id, n_unknowns, rho_mass, rho,
                  dt, gravity, u_r, u_z, bottom_speed, rhs_boundary):
     """Right-hand side of the velocity rows: rho_mass V u^n / dt - rho V (u.grad u)^n

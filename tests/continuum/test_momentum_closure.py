@@ -137,23 +137,23 @@ def test_divergence_raises_solver_error_naming_time_and_cell():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=SolverError, reason="measured: SolverError at t = 19.685 s, "
-                   "species 0 volume -6.2e-14 m^3 in cell (j=19, i=8) (top fill row) that 64 "
-                   "transport sub-steps do not cure; without segregation the same cell fails at 20.265 s "
-                   "with -6.2e-16 m^3 (round-off level): the positivity tolerance or the "
-                   "product scheme in partly filled cells; cause not yet found")
 def test_scene_6_2_full_discharge_conserves_species():
     """Scene 6.2 on the paper's 14 x 20 mesh (+4 air rows) with the paper's coefficients, to the
-    end of the stagnant-zone model's discharge (about a minute on one core)."""
+    end of the stagnant-zone model's discharge (about 45 s on one core). It stopped at 19.7 s on
+    a negative species volume before the positivity-preserving species limiter."""
     case = load_case(f"{CASES}/flat_binary_6_2.yaml", {"mesh.headroom_cells": 4})
     grid = build_momentum_grid(case)
     model = build_model(case)
     res = simulate_momentum(case, grid, model, scene_coefficients(case),
                             model.discharge_end_time, (10.0, 30.0))
     initial, final, out, lost = balance(res)
+    assert res.times[-1] == pytest.approx(model.discharge_end_time, abs=1e-9)
     assert np.all(np.abs(initial - final - out - lost) / initial < 1e-10)
     assert lost.sum() < 1e-6 * initial.sum()
     assert res.stats["species_phi_mismatch"] < 1e-10
+    # bounded species: non-negative up to round-off of the cell volume (measured -1.6e-19 m^3
+    # in cells emptied to round-off, 1e-16 of a cell), no clipping anywhere
+    assert res.final.min() >= -1e-15 * grid.volume.max()
     dt = np.diff(np.concatenate([[0.0], res.times]))
     rate = res.outlet_volume.sum(axis=1) / dt
     early = res.times < 5.0
