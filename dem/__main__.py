@@ -213,6 +213,8 @@ def main(argv=None):
     except (MaterialError, LiggghtsError, RunCheckError) as err:
         if isinstance(err, LiggghtsError):
             scratch_log = None   # its message names the screen file: keep it
+        if phases and sys.stderr.isatty():
+            sys.stderr.write("\n")   # end the bar's line
         print(f"dem: {type(err).__name__}: {err}", file=sys.stderr)
         return 1
     finally:

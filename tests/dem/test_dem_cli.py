@@ -207,3 +207,22 @@ def test_real_run_reports_progress_while_liggghts_runs(tmp_path):
     assert seen_running and percents[-1] == 100.0 and len(percents) >= 8
     assert stdout.startswith(f"dem polypropylene, shear cell (quick size): trajectory {out}")
     assert out.exists()
+
+
+@pytest.mark.parametrize("error, keeps_log", [("LiggghtsError", True), ("RunCheckError", False)])
+def test_cli_failure_is_reported_and_the_scratch_screen_kept_only_for_liggghts(
+        error, keeps_log, monkeypatch, capsys, tmp_path):
+    seen = {}
+
+    def failing_run_cell(material, out, size, cell_kind, n_procs, log_path):
+        seen["log"] = Path(log_path)
+        Path(log_path).write_text("ERROR: Lost atoms\n")
+        raise getattr(cli, error)(f"failed, screen output in {log_path}")
+
+    monkeypatch.setattr(cli, "planned_phases", lambda *a: PHASES)
+    monkeypatch.setattr(cli, "run_cell", failing_run_cell)
+    assert cli.main([str(MATERIALS / "polypropylene.yaml"), str(tmp_path / "t.h5")]) == 1
+    err = capsys.readouterr().err
+    assert f"dem: {error}: failed, screen output in {seen['log']}" in err
+    assert seen["log"].exists() == keeps_log
+    seen["log"].unlink(missing_ok=True)
