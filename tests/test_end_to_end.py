@@ -5,8 +5,11 @@ cases/quick_binary_dem.yaml, which reads that file (physics.coefficients: file) 
 It runs `snakemake all --configfile config/quick.yaml` for real (LIGGGHTS included) in a temporary
 copy of the workflow files without results/, so the checkout's results/ is never written. About a
 minute on an idle 2-core machine (issue 8 asks for under 3 minutes; the test does not assert
-wall-clock time, it records it as the `chain_wall_s` property of the test report). The dry runs
-of the default configuration are in tests/test_workflow.py.
+wall-clock time, it records it as the `chain_wall_s` property of the test report).
+
+Also the dry run of `all` in a fresh `git clone` of the checkout (its committed state, as CI and a
+new user get it). The dry runs of the default configuration in a copy of the working tree are in
+tests/test_workflow.py.
 """
 
 import hashlib
@@ -22,11 +25,11 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.test_workflow import REPO, SNAKEMAKE, copy_workflow, dry_run_jobs, job_keys
+from tests.test_workflow import (CONFIG, REPO, SNAKEMAKE, copy_workflow, dry_run_jobs, expected_all_jobs,
+                                 job_keys, snakemake)
 
 QUICK = yaml.safe_load((REPO / "config/quick.yaml").read_text())
-pytestmark = [pytest.mark.liggghts,
-              pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs the liggghts binary")]
+needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs the liggghts binary")
 
 
 def sha256(path):
@@ -42,6 +45,26 @@ def quick_snakemake(work, *args, timeout):
         raise AssertionError(f"snakemake {' '.join(args)} all (quick) failed:\n"
                              f"{proc.stdout[-5000:]}\n{proc.stderr[-5000:]}")
     return proc.stdout + proc.stderr
+
+
+def git_clone(dest):
+    """A clone of the checkout's committed state (what CI and a new user get), or skip."""
+    if shutil.which("git") is None or subprocess.run(
+            ["git", "-C", str(REPO), "rev-parse", "--is-inside-work-tree"], capture_output=True).returncode:
+        pytest.skip("the checkout is not a git work tree")
+    subprocess.run(["git", "clone", "--quiet", str(REPO), str(dest)], check=True, capture_output=True)
+    return dest
+
+
+def test_fresh_clone_dry_run_of_all(tmp_path):
+    """`snakemake -n all` in a fresh clone: the DEM cells and coefficient files of every material
+    (trajectories are not in git); the continuum summaries and figures in git are up to date for
+    scenes with the paper's coefficients, so only scenes that read a coefficient file rerun."""
+    clone = git_clone(tmp_path / "clone")
+    out = snakemake(clone, "-n", "all", "--profile", "profiles/local").stdout
+    file_scenes = [s for s in CONFIG["scenes"] if yaml.safe_load(
+        (clone / "cases" / f"{s}.yaml").read_text()).get("physics", {}).get("coefficients") == "file"]
+    assert job_keys(dry_run_jobs(out)) == expected_all_jobs(CONFIG["materials"], file_scenes)
 
 
 def test_quick_configuration_keeps_the_default_run_unchanged():
@@ -77,6 +100,8 @@ def chain(tmp_path_factory):
     return work, wall
 
 
+@pytest.mark.liggghts
+@needs_liggghts
 def test_quick_chain_runs_every_stage(chain, record_property):
     work, wall = chain
     record_property("chain_wall_s", round(wall, 1))
@@ -94,6 +119,8 @@ def test_quick_chain_runs_every_stage(chain, record_property):
     assert sorted(p.name for p in (res / "figures/coefficients" / material).glob("*.png"))
 
 
+@pytest.mark.liggghts
+@needs_liggghts
 def test_scene_uses_the_coefficient_file_of_the_dem_trajectory(chain):
     """Provenance links the three stages: trajectory -> coefficient file -> scene result."""
     work, _ = chain
@@ -117,6 +144,8 @@ def test_scene_uses_the_coefficient_file_of_the_dem_trajectory(chain):
     assert summary["species_conservation_max_relative_error"] < 1e-10
 
 
+@pytest.mark.liggghts
+@needs_liggghts
 def test_second_run_has_nothing_to_do(chain):
     work, _ = chain
     out = quick_snakemake(work, "-n", timeout=120)
