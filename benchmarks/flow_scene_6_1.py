@@ -147,6 +147,57 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     return summary, cols
 
 
+COMPARE_KEYS = [
+    ("wall_time_s", "wall time, s"), ("ms_per_step", "ms per step"), ("steps", "steps"),
+    ("factorisations", "factorisations"),
+    ("outlet_material_rate_rel_error_max_while_material_remains",
+     "outlet rate error, max while material remains"),
+    ("material_rate_first_leaves_1pct_s", "rate first leaves Q +-1%, s"),
+    ("width_threshold_1e-3_rel_error_max_t_le_160", "width error at 0.47 m, max t <= 160 s"),
+    ("width_threshold_1e-3_rel_error_mean_t_le_160", "width error at 0.47 m, mean t <= 160 s"),
+    ("stagnant_speed_ratio_max_after_channel_reaches_top", "stagnant / outlet speed, max"),
+    ("stagnant_speed_ratio_outside_band_max_after", "stagnant / outlet speed outside band, max"),
+    ("discharge_end_s", "discharge end, s"),
+    ("discharge_end_rel_error_vs_paper", "end vs paper's 250 s"),
+    ("discharge_end_rel_error_vs_model", "end vs stagnant-zone model's 276.2 s"),
+    ("volume_balance_rel_error", "volume balance, relative"),
+]
+
+
+def compare_modes(default_json, paper_json):
+    """results/benchmarks/flow_paper_mode.{csv,md}: the default settings against the paper's
+    (dt = 1e-3 s, viscosity and factorisation every step) on scene 6.1."""
+    a = json.loads(Path(default_json).read_text())
+    b = json.loads(Path(paper_json).read_text())
+    out = ROOT / "results" / "benchmarks"
+    rows = [("quantity", "default", "paper_mode")]
+    rows += [(label, a[k], b[k]) for k, label in COMPARE_KEYS]
+    rows.append(("wall-time ratio paper / default", 1.0, b["wall_time_s"] / a["wall_time_s"]))
+    with (out / "flow_paper_mode.csv").open("w") as f:
+        f.write("quantity,default,paper_mode\n")
+        for r in rows[1:]:
+            f.write(f"{r[0]},{r[1]},{r[2]}\n")
+
+    def fmt(x):
+        return "-" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))
+
+    lines = ["# Scene 6.1, momentum closure: default settings against the paper's mode", "",
+             f"Default: time.max_step_s = {a['max_step_s']:g} s, momentum.viscosity_interval = "
+             f"{a['viscosity_interval']} (viscosity and LU factorisation renewed every "
+             f"{a['viscosity_interval']} steps, or when a cell crosses T_c or dt changes). Paper "
+             f"mode: time.max_step_s = 1e-3 s, momentum.viscosity_interval = 1 (renewed every "
+             f"step, as the paper's solver iterated its viscosity every step). Same case "
+             f"({a['case']}, {a['mesh'][0]} x {a['mesh'][1]} with 4 air rows), same code; "
+             f"{a['date']} / {b['date']}, {a['cpu']}, one core.", "",
+             "| quantity | default | paper mode |", "|---|---|---|"]
+    lines += [f"| {r[0]} | {fmt(r[1])} | {fmt(r[2])} |" for r in rows[1:]]
+    lines += ["", "Sources: flow_scene_6_1.json (default), flow_scene_6_1_paper.json (paper "
+              "mode); regenerate with `benchmarks/flow_scene_6_1.py [--paper-mode --tag _paper]` "
+              "and `--compare`."]
+    (out / "flow_paper_mode.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--refine", type=int, default=1)
@@ -157,10 +208,15 @@ def main(argv=None):
                     help="time.max_step_s 1e-3 and momentum.viscosity_interval 1")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="further case overrides (YAML values)")
-    ap.add_argument("--outlet-control", choices=("solids", "feeder", "bulk"), default=None,
+    ap.add_argument("--outlet-control", choices=("solids", "bulk"), default=None,
                     help="MomentumSolver outlet_control (default: the solver's)")
     ap.add_argument("--tag", default="", help="suffix of the output files")
+    ap.add_argument("--compare", nargs=2, metavar=("DEFAULT_JSON", "PAPER_JSON"),
+                    help="only write flow_paper_mode.{csv,md} from two finished runs")
     args = ap.parse_args(argv)
+    if args.compare:
+        compare_modes(*args.compare)
+        return
     import yaml
     ov = {k: yaml.safe_load(v) for k, v in (x.split("=", 1) for x in args.set)}
     if args.paper_mode:

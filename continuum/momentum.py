@@ -65,7 +65,10 @@ Boundary conditions:
   The bound keeps the outlet finite when the outlet cells hold only air (end of discharge:
   then the solids outflow is max_outlet_speedup phi_out Q and falls with phi_out). The factor s
   enters only the right-hand side (the matrix does not depend on the outlet speed), so a change
-  of s costs no factorisation. `outlet_speedup` holds s of the last step.
+  of s costs no factorisation (`momentum_kernels.outlet_rhs`). `outlet_speedup` holds s of the
+  last step. Tried and dropped: a ring-wise pull in proportion to the bottom cells' fill (a belt
+  feeder taking material where it is) changed nothing in scene 6.1, whose outlet rings dilute
+  together.
 * top: open to air as above.
 
 Known limitation (inherent in an incompressible bulk): until the channel of T_c <= t reaches
@@ -155,9 +158,8 @@ class MomentumSolver:
         if linear_solver not in ("banded", "splu"):
             raise ValueError(f"linear_solver {linear_solver!r}: expected 'banded' or 'splu'")
         self.linear_solver = linear_solver
-        if outlet_control not in ("solids", "bulk", "feeder"):
-            raise ValueError(f"outlet_control {outlet_control!r}: expected 'solids', 'feeder' "
-                             "or 'bulk'")
+        if outlet_control not in ("solids", "bulk"):
+            raise ValueError(f"outlet_control {outlet_control!r}: expected 'solids' or 'bulk'")
         if not max_outlet_speedup >= 1.0:
             raise ValueError(f"max_outlet_speedup {max_outlet_speedup!r}: expected >= 1")
         self.outlet_control = outlet_control
@@ -344,33 +346,15 @@ class MomentumSolver:
 
     def _outlet_factors(self, phi):
         """Per-ring factors of the outlet speed over Q / A_out for the solids fraction phi
-        (module docstring, `outlet_control`)."""
+        (module docstring, `outlet_control`): s in every ring."""
         n = len(self._flux_q)
         if self.outlet_control == "bulk" or self.flow_rate == 0.0:
             return np.ones(n)
-        q = -self._flux_q                                    # ring bulk rates at s = 1, m^3/s
-        target = self.outlet_packing * self.flow_rate        # solids rate, m^3/s
-        cap = self.max_outlet_speedup
-        if self.outlet_control == "solids":
-            w = np.ones(n)
-        else:                                                # feeder: pull where material is
-            w = np.clip(phi[0] / self.outlet_packing, 0.0, 1.0)
-        # smallest s >= 1 with sum_i q_i min(s w_i, cap) phi_i = target (monotone in s)
-        def solids(s):
-            return float(np.dot(q, np.minimum(s * w, cap) * phi[0]))
-        if solids(1.0) >= target:
-            return np.minimum(w, cap)
-        lo, hi = 1.0, cap / max(float(w[q > 0].min(initial=1.0)), 1e-300)
-        hi = min(hi, cap * 1e6)
-        if solids(hi) <= target:
-            return np.minimum(hi * w, cap)
-        for _ in range(60):                                  # bisection to round-off
-            mid = 0.5 * (lo + hi)
-            if solids(mid) < target:
-                lo = mid
-            else:
-                hi = mid
-        return np.minimum(hi * w, cap)
+        solids = float(np.dot(-self._flux_q, phi[0]))      # solids outflow at s = 1, m^3/s
+        target = self.outlet_packing * self.flow_rate
+        if solids * self.max_outlet_speedup <= target:
+            return np.full(n, self.max_outlet_speedup)
+        return np.full(n, min(max(target / solids, 1.0), self.max_outlet_speedup))
 
     def _update_viscosity(self, phi, t):
         """New mu_gran from the Drucker-Prager law at the current p and strain rate, relaxed

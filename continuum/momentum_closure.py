@@ -65,27 +65,31 @@ the grid full; where the flow lifts the surface (the stagnant annulus creeps, th
 bulges at the channel edge) that material would leave through the open top. `mesh.headroom_cells`
 rows of air above the domain (same dz, wall extended) keep it inside.
 
-Scene 6.1 misses and why (diagnosed from snapshots of the 14 x 42 run, 220 s; numbers in
-results/benchmarks/flow_scene_6_1.json):
-* Outlet solids rate after ~205 s (0.75 Q from 230 s). The bulk is incompressible and the outlet
-  pulls a fixed *bulk* rate Q; whether it is air or solids is decided by the resistance of the
-  paths into the outlet. Late in the discharge the momentum crater is steeper than the repose
-  angle near the outlet (its apex runs ahead of the stagnant model's: at 200 s the axis is
-  empty down to ~0.13 m against the model's 0.20 m), so a diluted axis column (phi/phi_max
-  0.1-0.4 over rows 4-8) joins the crater's air to the outlet. Air in that column has
-  mu ~ 0.1-1 Pa s; the material around the channel base flows at 10^2-10^3.4 Pa s (p ~ 0.3-1 kPa
-  at low strain rate, held by gamma_reg), so the outlet draws air down the axis instead of solids
-  from the slopes. Compaction (0.2 m/s) refills the column too slowly against a bulk moving down
-  at 0.05-0.2 m/s there. The kinematic closure avoids this by construction (avalanche to the
-  channel top); a solids-controlled outlet (bulk outflow raised to keep phi_out u A = phi_fill Q)
-  or a surface avalanche for flowing cells above the repose line would be the candidate fixes;
-  neither is done here.
-* Stagnant speed in the transition band (2.2e-3 of the outlet speed at 4.5 s): the
-  cell-centred speed of a band cell averages in the face it shares with the flowing zone; outside
-  the band the ratio stays below 6e-4.
+Scene 6.1 misses and why (cases/consistency_6_1.yaml, 14 x 40 + 4 air rows, 304 s; numbers in
+results/benchmarks/flow_scene_6_1.json, diagnosis from snapshots of the earlier 220 s run):
+* Outlet solids rate after ~229 s. The bulk is incompressible; whether air or solids reach the
+  outlet is decided by the resistance of the paths into it. Late in the discharge the momentum
+  crater is steeper than the repose angle near the outlet (its apex runs ahead of the stagnant
+  model's: at 200 s the axis is empty down to ~0.13 m against the model's 0.20 m), so a
+  diluted axis column (phi/phi_max 0.1-0.4 over rows 4-8) joins the crater's air to the outlet.
+  Air in that column has mu ~ 0.1-1 Pa s; the material around the channel base flows at
+  10^2-10^3.4 Pa s (p ~ 0.3-1 kPa at low strain rate, held by gamma_reg), so the outlet draws air
+  down the axis instead of solids from the slopes. Compaction (0.2 m/s) refills the column too
+  slowly against a bulk moving down at 0.05-0.2 m/s there. The solids-controlled outlet
+  (`continuum.momentum`) keeps the material rate at Q to 1e-11 while the bottom cells hold more
+  than phi_fill / 2 (to 228.7 s, against 210 s with a fixed bulk rate); beyond, at its bound
+  s = 2, the rate is 0.66-0.84 Q. The kinematic closure avoids this by construction (avalanche
+  to the channel top); a surface avalanche for flowing cells above the repose line is the
+  candidate fix, not done here.
+* Stagnant speed in the transition band (2.2e-3 of the outlet speed at 4.5 s, 1.5-1.7e-3 at 6.25
+  and 9 s): single samples right after a ring of cells crosses T_c (the band moves with it and
+  its cells accelerate for ~0.1 s); the cell-centred speed of a band cell averages in the face it
+  shares with the flowing zone. Between those events, and outside the band always, the ratio
+  stays below 6.2e-4.
 * Width at 0.47 m: the flowing region is the T_c <= t region of the stagnant-zone model, so the
   velocity-defined width follows T_c up to one cell (0.023 m of a 0.25-0.35 m width, 7-9%); the
-  largest errors are at the steps where a ring of cells crosses T_c.
+  largest errors (9.5% at 4.5 s, width 0.25 m) are at the steps where a ring of cells crosses
+  T_c; the mean over t <= 160 s is 3.3%.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume that stays negative after 64 transport sub-steps raises

@@ -141,22 +141,42 @@ def test_flowing_region_independent_of_refinement():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): the "
-                   "solids outflow leaves Q +-1% at 210 s (0.73-0.80 Q from 230 s to 270 s); "
-                   "stagnant/outlet speed peaks at 2.2e-3 at t = 4.5 s in band cells; width "
-                   "error up to 9.5% at 4.5 s and 153-160 s")
+@pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): with the "
+                   "solids-controlled outlet the material rate is Q to 1e-11 until 228.7 s, then the "
+                   "speed-up reaches its bound 2 (outlet cells below phi_fill / 2: air drawn down "
+                   "the axis) and the rate falls to 0.66-0.84 Q; stagnant/outlet speed 2.2e-3 at "
+                   "4.5 s in band cells (single samples when a ring of cells crosses T_c; 6e-4 "
+                   "otherwise); width error up to 9.5% at 4.5 s")
 def test_scene_6_1_full_discharge():
-    """Issue 3 item 6 on the paper's 14 x 40 mesh (about 5 min on one core)."""
-    grid, model, solver, phi0 = scene_6_1(14, 40)
+    """Issue 3 item 6: cases/consistency_6_1.yaml with the momentum closure on the paper's
+    14 x 40 mesh plus 4 air rows (about 5 min on one core)."""
+    from continuum.case import load_case
+    from continuum.momentum_closure import build_momentum_grid, simulate_momentum
+    from continuum.momentum_discharge import flow_diagnostics
+    from continuum.run import build_model
+    case = load_case("cases/consistency_6_1.yaml", {"physics.flow_closure": "momentum",
+                                                    "mesh.headroom_cells": 4})
+    grid, model = build_momentum_grid(case), build_model(case)
     t_model = model.discharge_end_time
-    res = run_discharge(solver, phi0, 1.1 * t_model, 0.47, PHI_MAX, sample_every=250,
-                        settling_speed=0.2)
-    t = res["t"]
+    samples = []
+
+    def monitor(t, solver, phi, flowing):
+        samples.append((t, flow_diagnostics(solver, phi, flowing, 0.47, PHI_MAX)))
+
+    res = simulate_momentum(case, grid, model, None, 1.1 * t_model, monitor=monitor,
+                            monitor_every=250)
+    initial = res.initial.sum()
+    lost = sum(res.stats["lost_through_top_m3"])
+    assert abs(initial - res.final.sum() - res.outlet_volume.sum() - lost) / initial < 1e-10
     reach = model.channel_reaches_surface_time
-    assert res["balance_error"] < 1e-10
-    remains = (t > reach) & (t < t_model - 5.0)
-    assert np.allclose(res["outlet_material_rate"][remains], Q, rtol=1e-2)
-    assert res["stagnant_ratio"][t > reach + 1.0].max() < 1e-3
+    dt = np.diff(np.concatenate([[0.0], res.times]))
+    rate = res.outlet_volume.sum(axis=1) / dt
+    remains = (res.times > reach) & (res.times < t_model - 5.0)
+    assert np.allclose(rate[remains], Q, rtol=1e-2)
+    t = np.array([x[0] for x in samples])
+    ratio = np.array([x[1]["stagnant_ratio"] for x in samples])
+    assert ratio[t > reach + 1.0].max() < 1e-3
+    width = np.array([x[1]["width_1e-3"] for x in samples])
     model_w = model.level_width(0.47, t)
-    cmp_ = (t <= 160) & (t > reach) & np.isfinite(res["width_1e-3"]) & np.isfinite(model_w)
-    assert np.all(np.abs(res["width_1e-3"][cmp_] / model_w[cmp_] - 1) < 0.08)
+    cmp_ = (t <= 160) & (t > reach) & np.isfinite(width) & np.isfinite(model_w)
+    assert np.all(np.abs(width[cmp_] / model_w[cmp_] - 1) < 0.08)
