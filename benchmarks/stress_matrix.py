@@ -1,9 +1,12 @@
-"""Stability stress matrix for the kinematic closure (issue 7 item 5).
+"""Stability stress matrix for both flow closures (issue 7 item 5).
 
 Each case is a paper scene with overrides pushed past the paper's settings: time steps up to and
 beyond the Courant limit (time.cfl up to 1, a forced time.max_step_s far above the stable step),
 coefficients 100x the paper's, meshes up to 8x, tall-narrow and wide-shallow hoppers, steep and
-shallow cones, an outlet nearly as wide as the hopper. A case passes when it either
+shallow cones, an outlet nearly as wide as the hopper (kinematic closure, full discharges); and,
+for the momentum closure, the first seconds of 6.1 and 6.2 with mu_max from 1e3 to 1e9 Pa s, a
+step 10x the paper's or only Courant-limited, coefficients 100x, a 2x mesh. A case passes when it
+either
 
 - runs the full discharge with bounded fields: every species volume >= -1e-13 of the largest
   cell (round-off), compositions in [0, 1] (to 1e-12) in every cell holding more than 1e-9 of
@@ -11,9 +14,8 @@ shallow cones, an outlet nearly as wide as the hopper. A case passes when it eit
   round-off over round-off), no cell holding more material than the fill put in it (to 1e-9
   of the largest cell: the kinematic closure only takes material away; this is also the
   solids-fraction bound, phi_fill M / V <= the cell's initial value; the largest solids fraction
-  at the start and the end are recorded: in small cut cells at a cone wall the fill's tabulated
-  material exceeds phi_max V by up to 2%, a quadrature difference between
-  `kinematic.build_material_tables` and `grid.build_grid`, present from t = 0), and each species
+  at the start and the end are recorded, and must not exceed phi_max: the material tables are
+  rescaled to the grid's fill so that cut cells at a cone wall hold exactly phi_max V), and each species
   conserved (initial = left + discharged) to 1e-10 relative; or
 - is refused with a clear message (CaseError at validation, SolverError from the time loop).
 
@@ -41,8 +43,8 @@ sys.path.insert(0, str(REPO))
 from continuum.case import CaseError, load_case  # noqa: E402
 from continuum.coefficients_source import scene_coefficients  # noqa: E402
 from continuum.discharge import SolverError, simulate_kinematic  # noqa: E402
-from continuum.grid import build_grid  # noqa: E402
-from continuum.run import build_model  # noqa: E402
+from continuum.momentum_closure import simulate_momentum  # noqa: E402
+from continuum.run import build_model, scene_grid  # noqa: E402
 from benchmarks.environment import environment, write_table
 
 OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
@@ -98,15 +100,38 @@ CASES = [
     ("6.3 outlet 0.7 m in a 0.8 m hopper", B63, {"geometry.outlet_diameter_m": 0.70}, False),
 ]
 
+# Momentum closure: the first seconds of 6.1 (the channel forms and reaches the top in 2.8 s) and
+# of 6.2 with segregation, pushed past the paper's settings.
+C61 = "consistency_6_1"
+MOMENTUM = {"physics.flow_closure": "momentum", "mesh.headroom_cells": 4}
+CASES += [
+    (f"6.1 momentum, mu_max {mu:g} Pa s, 5 s", C61,
+     {**MOMENTUM, "physics.mu_max_Pa_s": mu, "time.end_time_s": 5.0}, False)
+    for mu in (1e3, 1e6, 1e9)
+] + [
+    ("6.1 momentum, max_step 1e-2 s (10x the paper's), 5 s", C61,
+     {**MOMENTUM, "time.max_step_s": 1e-2, "time.end_time_s": 5.0}, False),
+    ("6.1 momentum, cfl 1.0, max_step 1 s, 5 s", C61,
+     {**MOMENTUM, "time.cfl": 1.0, "time.max_step_s": 1.0, "time.end_time_s": 5.0}, False),
+    ("6.1 momentum, mesh 2x, 1 s", C61, {**MOMENTUM, "mesh.refinement": 2, "time.end_time_s": 1.0}, True),
+    ("6.2 momentum, coefficients x100, 5 s", B62, {**MOMENTUM, **times100(P62), "time.end_time_s": 5.0}, False),
+    ("6.2 momentum, mu_max 1e9 Pa s, 5 s", B62,
+     {**MOMENTUM, "physics.mu_max_Pa_s": 1e9, "time.end_time_s": 5.0}, False),
+]
 
-def check_bounds(case, grid, res):
-    """Problems with a finished run (empty list when bounded and conserving), and its numbers."""
+
+def check_bounds(case, grid, res, momentum=False):
+    """Problems with a finished run (empty list when bounded and conserving), and its numbers.
+    The kinematic closure only takes material away, so no cell may gain any; the momentum flow
+    moves material between cells, and the bound is the solids fraction phi_max."""
     problems = []
     vol_max = grid.volume.max()
     initial = res.initial.sum(axis=(1, 2))
     left = res.final.sum(axis=(1, 2))
     out = res.outlet_volume.sum(axis=0)
-    cons = float(np.max(np.abs(initial - left - out) / initial))
+    # the momentum flow may push material out of the open top; it is counted, not hidden
+    lost = np.asarray(res.stats.get("lost_through_top_m3", np.zeros_like(out)), float)
+    cons = float(np.max(np.abs(initial - left - out - lost) / initial))
     finite = bool(np.isfinite(res.final).all() and np.isfinite(res.outlet_volume).all())
     m_min = float(res.final.min()) if finite else float("nan")
     if not finite:
@@ -122,8 +147,11 @@ def check_bounds(case, grid, res):
         solids = case.fill_solids_fraction * np.stack([res.initial.sum(axis=0), M]) / np.where(
             grid.volume > 0, grid.volume, np.nan)[None]
     solids_max = (float(np.nanmax(solids[0])), float(np.nanmax(solids[1])))
+    phi_max = case.params["mixture"]["max_packing_fraction"]
+    if max(solids_max) > phi_max * (1.0 + 1e-9):
+        problems.append(f"solids fraction {max(solids_max):.6g} above phi_max {phi_max:g}")
     gain = float(np.max(M - res.initial.sum(axis=0)))
-    if gain > GAIN_TOL * vol_max:
+    if not momentum and gain > GAIN_TOL * vol_max:
         problems.append(f"a cell holds {gain:.3g} m3 more material than the fill put in it")
     if np.nanmin(c, initial=0.0) < -1e-12 or np.nanmax(c, initial=0.0) > 1 + 1e-12:
         problems.append("composition outside [0, 1]")
@@ -139,16 +167,19 @@ def run_case(scene, overrides):
            "discharged_fraction_of_model": "", "steps": "", "step_limited_by": "", "wall_time_s": ""}
     try:
         case = load_case(REPO / "cases" / f"{scene}.yaml", overrides)
-        grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
+        momentum = case.params["physics"]["flow_closure"] == "momentum"
+        grid = scene_grid(case)
         model = build_model(case)
         end = case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
-        res = simulate_kinematic(case, grid, model, scene_coefficients(case), end)
+        coefficients = scene_coefficients(case) if len(case.species) > 1 else None
+        simulate = simulate_momentum if momentum else simulate_kinematic
+        res = simulate(case, grid, model, coefficients, end)
     except (CaseError, SolverError) as err:
         row.update(outcome="refused", message=f"{type(err).__name__}: {err}")
     except Exception as err:   # anything else is a failure of the solver, recorded as such
         row.update(outcome="FAILED", message=f"{type(err).__name__}: {err}")
     else:
-        problems, cons, m_min, discharged, solids_max = check_bounds(case, grid, res)
+        problems, cons, m_min, discharged, solids_max = check_bounds(case, grid, res, momentum)
         row.update(max_solids_fraction_initial=solids_max[0], max_solids_fraction_final=solids_max[1],
                    outcome="FAILED" if problems else "ok", message="; ".join(problems),
                    conservation_error=cons, min_species_volume_m3=m_min,
@@ -160,7 +191,7 @@ def run_case(scene, overrides):
 
 
 def markdown(rows, env):
-    lines = [f"Kinematic-closure stress matrix ({env['date']}, {env['cpu']}, numba {env['numba']} "
+    lines = [f"Stress matrix, both flow closures ({env['date']}, {env['cpu']}, numba {env['numba']} "
              f"with {env['numba_threads']} threads, numpy {env['numpy']}, Python {env['python']}). "
              "`benchmarks/stress_matrix.py`; pass = bounded, conserving run or a clear refusal.", "",
              "| case | outcome | conservation error | min species volume (m³) | max solids fraction, start / end | steps | wall (s) | note |",
