@@ -11,14 +11,20 @@ Layout (all values SI; the "units" block names them; {"value", "stderr"} pairs t
                      composition (core volume fractions), d_bar_m, gravity_for_percolation_m_s2}
     species.<name>  {diameter_m, diffusion_m2_s, diffusion_scaled, diffusion_tensor_m2_s (3x3),
                      shear_segregation_m2_s, shear_segregation_scaled, percolation_m2_s,
-                     percolation_scaled, einstein_diffusion_m2_s, plateau_reached,
+                     percolation_scaled, *_scaled_mixture, einstein_diffusion_m2_s, plateau_reached,
                      cutoff_time_s, granular_temperature_m2_s2 (xx, yy, zz)}
     cross_checks    {green_kubo_vs_einstein, shear_segregation, percolation, cost}
     units, provenance
 
 A species without a plateau has null values and plateau_reached = false: the number is not
 given, so it cannot be used by mistake (the diagnostic running integral at the longest lag is
-kept as diffusion_m2_s.value_at_max_lag). Scaled values are value / (shear_rate_s * d_i^2).
+kept as diffusion_m2_s.value_at_max_lag). Scaled values are value / (shear_rate_s * d_i^2)
+(`*_scaled`, the species' own diameter: what the continuum's "scaled" mode multiplies back with
+gamma_dot d_k^2) and value / (shear_rate_s * d_bar^2) (`*_scaled_mixture`, d_bar = sum_j c_j d_j
+the core's volume-fraction-weighted mean diameter). The mixture form is the literature's for
+mixtures: Fan et al. (2014) find both species' D collapse on 0.042 gamma_dot d_bar^2, and our
+cells agree (the fines' own-diameter values, 0.11-0.29, become 0.04-0.07 with d_bar; see the
+README). In a mixture the fines' D over their own d^2 is inflated by (d_bar / d_i)^2.
 
 The file is written to a temporary name in the same directory and renamed, so a reader never
 sees a half-written file.
@@ -37,6 +43,7 @@ from coefficients.estimators import Estimate
 
 UNITS = {
     "diameter_m": "m", "*_m2_s": "m2 s-1", "*_scaled": "1 (value / (shear_rate_s * diameter_m^2))",
+    "*_scaled_mixture": "1 (value / (shear_rate_s * d_bar_m^2), d_bar_m in dem_conditions)",
     "shear_rate_s": "s-1", "pressure_Pa": "Pa", "solid_fraction": "1", "cutoff_time_s": "s",
     "granular_temperature_m2_s2": "m2 s-2", "drift_m_s": "m s-1", "log_shear_gradient_1_m": "m-1",
     "particle_steps": "1 (particles x DEM steps)",
@@ -66,8 +73,9 @@ def code_version():
         return "unknown"
 
 
-def species_entry(name, sc, diameter, shear_rate):
+def species_entry(name, sc, diameter, shear_rate, d_bar=None):
     factor = shear_rate * diameter**2
+    factor_mix = shear_rate * (diameter if d_bar is None else d_bar) ** 2
     d = Estimate(sc.diffusion.value if sc.diffusion.plateau_reached else None,
                  sc.diffusion.stderr if sc.diffusion.plateau_reached else None)
     tensor = sc.diffusion_tensor if sc.diffusion.plateau_reached else np.full((3, 3), np.nan)
@@ -75,12 +83,15 @@ def species_entry(name, sc, diameter, shear_rate):
         "diameter_m": float(diameter),
         "diffusion_m2_s": {**d.as_dict(), "value_at_max_lag": float(sc.diffusion.value_at_max_lag)},
         "diffusion_scaled": d.scaled(factor).as_dict(),
+        "diffusion_scaled_mixture": d.scaled(factor_mix).as_dict(),
         "diffusion_tensor_m2_s": [[None if not np.isfinite(x) else float(x) for x in row]
                                   for row in tensor],
         "shear_segregation_m2_s": sc.shear_segregation.as_dict(),
         "shear_segregation_scaled": sc.shear_segregation.scaled(factor).as_dict(),
+        "shear_segregation_scaled_mixture": sc.shear_segregation.scaled(factor_mix).as_dict(),
         "percolation_m2_s": sc.percolation.as_dict(),
         "percolation_scaled": sc.percolation.scaled(factor).as_dict(),
+        "percolation_scaled_mixture": sc.percolation.scaled(factor_mix).as_dict(),
         "einstein_diffusion_m2_s": sc.einstein_diffusion.as_dict(),
         "plateau_reached": bool(sc.diffusion.plateau_reached),
         "cutoff_time_s": sc.diffusion.cutoff_time_s,
@@ -119,18 +130,30 @@ def direct_check(gk_diff, direct, label):
         gk = gk_diff[name] if gk_diff is not None else (None, None)
         ok = agreement(gk[0], gk[1], dm["value"], dm["stderr"])
         out["species"][name] = {"green_kubo_difference_m2_s": {"value": gk[0], "stderr": gk[1]},
-                                **measured, "agree": ok}
+                                **measured, "agree": ok, "statement": _statement(gk, dm, ok)}
         if ok is False:
             disagreements.append(name)
     out["disagree"] = disagreements
     return out
 
 
+def _statement(gk, dm, ok):
+    """One line: Green-Kubo against direct, the difference in combined standard errors."""
+    if ok is None:
+        return "not compared (a value or an error is missing)"
+    sigma = float(np.hypot(gk[1], dm["stderr"]))
+    n = abs(gk[0] - dm["value"]) / sigma if sigma > 0 else float("inf")
+    sign = "same sign" if np.sign(gk[0]) == np.sign(dm["value"]) else "OPPOSITE SIGN"
+    return (f"{'agree' if ok else 'DISAGREE'}: Green-Kubo {gk[0]:.3g} +- {gk[1]:.2g}, direct "
+            f"{dm['value']:.3g} +- {dm['stderr']:.2g} m2/s; {n:.1f} combined stderr apart; {sign}")
+
+
 def build_document(material, material_sha256, trajectory_sha256, traj_parameters, result,
                    checks, cost=None, extra_hashes=None):
     names = result["names"]
     rate = result["profile"].shear_rate
-    species = {n: species_entry(n, result["species"][n], result["diameters"][n], rate) for n in names}
+    species = {n: species_entry(n, result["species"][n], result["diameters"][n], rate, result["d_bar"])
+               for n in names}
     warnings = [f"{n}: Green-Kubo integral did not plateau within the longest lag "
                 f"({result['blocks'][n].vacf.shape[-1] * result['dt']:.3g} s); values withheld, "
                 "run a longer DEM trajectory" for n in names if not species[n]["plateau_reached"]]

@@ -20,22 +20,36 @@ slope fitted over lags [t_c, t_max] (t_c the Green-Kubo cutoff, past the ballist
 
 Shear-induced segregation (a thermal-diffusion, i.e. Soret, analogy; our closure). In dense
 flows the granular temperature follows the shear rate, theta ~ (gamma_dot d)^2, so
-grad ln theta = 2 grad ln gamma_dot, and a Soret drift w_i = D_T,i grad ln theta is
-w_i = 2 D_T,i grad ln gamma_dot, i.e. S_i = 2 D_T,i. Green-Kubo for D_T couples the species'
-flux to the fluctuation-energy flux; we keep the self (single-particle) part,
+grad ln theta = 2 grad ln gamma_dot. Each species diffuses down the gradient of its own partial
+(kinetic) pressure n_i theta_i with the Einstein mobility D_i / theta_i,
+
+    J_i = -(D_i / theta_i) grad(n_i theta_i) = -D_i grad n_i - n_i D_i grad ln theta_i,
+
+the ideal-gas limit in which a species gathers where it is cold (n_i theta_i uniform in the
+steady state). Its drift is w_i = -D_T,i grad ln theta = -2 D_T,i grad ln gamma_dot, i.e.
+
+    S_i = -2 D_T,i,
+
+with D_T,i the Green-Kubo thermal-diffusion coefficient. Green-Kubo for D_T couples the
+species' flux to the fluctuation-energy flux; we keep the self (single-particle) part,
 
     D_T,i = (1 / theta_zz,i) int_0^inf < u_z(0) [e(t) - <e>] u_z(t) >_i dt,   e = |u|^2 / 2,
 
-normalised by the species' temperature theta_zz,i = <u_z^2>_i so that it is in m2/s. Sign: as
-in the flux form, w_i - w_bar = (S_i - S_bar) d ln(gamma_dot)/dz, so the species with the larger
-S moves up the shear-rate gradient; the direct check compares exactly this difference. The
-correlation measures whether a particle's velocity is followed by energetic motion in the same
-direction (energy carried along its path). For a Gaussian velocity
-process (no collisions, "ideal gas") Isserlis' theorem gives D_T,i = D_i exactly, so
-S_i - 2 D_i measures the non-Gaussian, collisional part. Only S_i - S_bar enters the flux.
-Limits: the distinct (pair) part and the contact part of the energy flux are left out (the
-trajectory stores no contact forces); the direct measurement in the shear-gradient cell
-(coefficients/drift.py) is the test of this closure.
+normalised by the species' temperature theta_zz,i = <u_z^2>_i so that it is in m2/s. For a
+Gaussian velocity process (no collisions, "ideal gas") Isserlis' theorem gives D_T,i = D_i
+exactly, so S_i = -2 D_i there, and S_i + 2 D_i measures the non-Gaussian, collisional part.
+Sign convention: as in the flux form, w_i - w_bar = (S_i - S_bar) d ln(gamma_dot)/dz, so the
+species with the larger S moves up the shear-rate gradient; the direct check compares exactly
+this difference. Only S_i - S_bar enters the flux. The species with the smaller D (in m2/s:
+the coarse in our cells) has the larger S, as the paper has it (coarse grains go to high
+shear). History: this closure was first written S_i = +2 D_T,i (w along +grad ln theta), which
+put the coarse below the mixture (S_coarse < S_bar), opposite to the paper and to the direct
+drift measured in the shear-gradient cell; the ideal-gas limit above fixes the sign, not the
+size: the direct difference is several times larger (README, coefficient files). Limits: the
+distinct (pair) part and the contact part of the energy flux are left out (the trajectory
+stores no contact forces), and in dense flow segregation is carried mostly by contact stresses
+(stress partitioning, Fan and Hill 2011), which this kinetic closure does not see; the direct
+measurement in the shear-gradient cell (coefficients/drift.py) is the test of this closure.
 
 Percolation (mobility times driving force; our closure). Einstein's relation gives the
 mobility along gravity, per unit mass, as D_i^{gg} / theta_gg,i (units s); a specific force f_i
@@ -127,7 +141,7 @@ def einstein_diffusion(block_msd, dt, cutoff_index):
 
 
 def segregation_and_percolation(per_species, composition, diameters, gravity_m_s2):
-    """Fill in S_i = 2 D_T,i and P_i (module docstring) for all species, in place.
+    """Fill in S_i = -2 D_T,i and P_i (module docstring) for all species, in place.
 
     per_species: {name: SpeciesCoefficients}; composition, diameters: {name: value}.
     """
@@ -136,7 +150,7 @@ def segregation_and_percolation(per_species, composition, diameters, gravity_m_s
     for name, sc in per_species.items():
         t = sc.thermal_diffusion
         if t.plateau_reached and sc.diffusion.plateau_reached:
-            mean, err = block_mean_and_error(2.0 * t.block_values)
+            mean, err = block_mean_and_error(-2.0 * t.block_values)
             sc.shear_segregation = Estimate(float(mean), float(err))
         else:
             sc.shear_segregation = Estimate(None, None)

@@ -129,6 +129,11 @@ def plot_cross_checks(checks, path):
         for i, n in enumerate(names):
             if check["species"][n]["agree"] is False:
                 ax.axvspan(i - 0.3, i + 0.3, color="r", alpha=0.15)
+            gk = check["species"][n]["green_kubo_difference_m2_s"]["value"]
+            dm = check["species"][n]["difference_m2_s"]["value"]
+            if gk and dm is not None:
+                ax.annotate(f"direct / GK = {dm / gk:.2g}", (i, 0), xycoords=("data", "axes fraction"),
+                            xytext=(0, 4), textcoords="offset points", ha="center", fontsize=7)
         ax.axhline(0, color="0.5", lw=0.5)
         ax.set_xticks(x, names)
         bad = check.get("disagree", [])

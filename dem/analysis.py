@@ -28,19 +28,27 @@ Checks (a failed check raises RunCheckError; the driver then writes no trajector
 * mechanical equilibrium (every cell): the mean normal stress on the top wall is within 5 % of the
   confining pressure.
 
-The variant cells are not steady by design. The body force drives what they are built to measure,
-segregation, so the composition across the gap keeps changing; and the side where the stress
-ratio tau/p is lowest (the bottom: the low-stress side of the gradient cell, the most loaded side
-of the gravity cell) creeps near the jamming point and slowly densifies into a plug riding with
-the bottom wall. Measured (lytag_binary, quick, 12 strain units): core rate 20 -> 14 1/s between
-the halves of the sample, wall gap -1.0 to -1.4 %. Their halves are recorded
-(`shear_rate_halves_s`, `gap_halves_m`) for the consumer to judge, not checked; drift should be
-measured where the recorded profile shows shear.
+The variant cells are not checked for linearity or steadiness. The body force drives what they
+are built to measure, segregation, so the composition across the gap keeps changing, and the
+gradient cell's shear rate varies across the gap by design. They used to jam: with gravity along
+-z alone the stress ratio tau/p fell towards the bottom wall and the lower half of the bed rode
+with it as a plug; the gravity cell is now tilted (dem/deck.py) so that tau/p is uniform, and the
+gradient cell runs at a stress-ratio span of ~0.044 at I ~ 0.13 (measured, default cells: core
+thirds 28-43 1/s in the lytag_binary gradient cell, 33-36 1/s in its gravity cell; no plug).
+Their halves are recorded (`shear_rate_halves_s`, `gap_halves_m`) for the consumer to judge.
+
+Wall shear stress. `shear_stress_top_Pa` / `shear_stress_bottom_Pa`: the x force of the bed on
+each wall's atoms per wall area, positive against the wall's motion; `effective_friction` =
+top shear stress / top normal stress, the flow's tau/p (the gravity cell's tilt is set to it).
 
 Steady value. With rough walls that do not slip, the steady Couette profile runs linearly from
 +U at the bottom wall layer to -U at the top one, so the steady shear rate is 2U / h with h the
 measured wall gap; `apparent_shear_rate_s` records it, and the tests compare the fitted core rate
-against it.
+against it. In a mixture the grains next to a wall are fines (coarse grains cannot reach into the
+rough layer), and at one stress a fines-only layer shears faster than the mixed core (gamma_dot
+~ I sqrt(p / rho_s) / d): measured on the default cells, the core takes 0.82 (lytag_binary), 0.91
+(lytag_ternary) and 0.96 (glass_beads) of 2U/h; for single-sized polypropylene, whose grains
+lock into the bumpy rough layer, 1.19.
 """
 
 import numpy as np
@@ -130,6 +138,10 @@ def measure(position, velocity, diameters, side, wall, wall_diameter, mass_mean_
         "shear_rate_halves_s": np.array(rates),
         "gap_halves_m": np.array([gap[:half].mean(), gap[half:].mean()]),
         "wall_stress_Pa": float(wall["wall_stress_Pa"].mean()),
+        # mean shear stress on each wall along the flow, Pa (NaN when the wall file lacks it); the
+        # effective friction of the flow is shear / normal stress
+        "shear_stress_top_Pa": float(np.mean(wall.get("shear_stress_top_Pa", np.nan))),
+        "shear_stress_bottom_Pa": float(np.mean(wall.get("shear_stress_bottom_Pa", np.nan))),
         "solid_fraction": float(phi.mean()), "solid_fraction_std": float(phi.std()),
     }
 

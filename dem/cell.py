@@ -3,19 +3,28 @@
 Plane Couette cell: periodic in x and y, walls normal to z, flow along x. Flat primitive walls slip
 and do not shear the bed (measured with this LIGGGHTS build), and so does a single touching square
 layer of the smallest grains: a bed of coarse grains slides over its shallow bumps, the shear band
-locks to one wall and the other slips (measured: lytag_binary, quick cell). Each wall is therefore
-two layers of glued spheres moved as one rigid body:
+locks to one wall and the other slips (measured: lytag_binary, quick cell). A rough layer of the
+largest grains on a square lattice of spacing 1.5 d_max (the previous design) is no better for a
+mixture: its hollows are d_min wide, fines fill them in a regular pattern, and two ordered layers
+of pure fines grow on that template next to each wall and take up much of the wall speed
+(measured, lytag_binary default cell at 40 1/s: those layers sheared at ~90 1/s, the core at
+31 1/s, 71 % of 2U/h). Each wall is therefore two layers of glued spheres moved as one rigid body:
 
-* a rough layer of the largest grains (d_max) on a square lattice of spacing ~1.5 d_max, facing the
-  bed: grains of every size sit in its hollows, and fines reach down between its spheres;
+* a rough layer facing the bed, a random monolayer of the material's own grains (random
+  sequential addition of discs of the species' diameters, largest first, each species covering
+  its volume fraction of the area as a plane section through the mixed bed would, the finest
+  filling the rest; each sphere's bottom at a random height within ROUGH_DEPTH_DIAMETERS d_max
+  above the sealing layer's top plane): a disordered, bumpy surface of the bed's own sizes.
+  Coplanar spheres are not enough: with every rough sphere resting on one plane the fines still
+  grew two ordered layers on it (measured: the core again at 75 % of 2U/h);
 * behind it a sealing layer of the smallest grains (d_min), touching, on a square lattice: its holes
   are 0.41 d_min wide, so no mobile grain can leave the cell.
 
 Wall atoms all carry the mass of one d_max grain of the material (the sealing spheres are made
 denser), so that the equal force per atom that keeps the top wall rigid (fix aveforce) gives equal
 accelerations. The wall's reference height (the "wall band centre" of the trajectory) is the
-centre plane of its rough layer. The box side L is a multiple of d_min (the sealing lattice); the
-rough lattice has round(L / 1.5 d_max) spheres per side, spaced L / that number.
+plane through the centres of d_max spheres whose bottoms sit mid-depth in the rough layer. The box side L is a multiple of d_min (the sealing lattice). The top wall's rough layer is
+the bottom one's mirror image.
 
 Counts. Weight fractions w_i become number fractions x_i = (w_i / d_i^3) / sum_j (w_j / d_j^3)
 (equal solid density), rounded to exact integers that sum to the requested count by the largest-
@@ -44,7 +53,9 @@ PHI_GUESS = 0.6          # compacted solid fraction used to size the box
 PHI_LOOSE = 0.3          # solid fraction of the initial random packing
 RAYLEIGH_FRACTION = 0.2  # time step / Rayleigh time
 MIN_SIDE_DIAMETERS = 3.0
-ROUGH_SPACING_DIAMETERS = 1.5  # rough-layer lattice spacing / d_max
+ROUGH_FAILURES = 3000          # consecutive failed placements that end the random rough layer
+ROUGH_COVERAGE = 0.6           # target projected area fraction of the coarser species' share
+ROUGH_DEPTH_DIAMETERS = 0.5    # rough spheres' bottoms spread over this many d_max above the seal
 
 
 def rayleigh_time(diameter, density, youngs_modulus, poisson):
@@ -74,7 +85,10 @@ class Cell:
     seal_diameter: float        # d_min, sealing layer, m
     rough_diameter: float       # d_max, rough layer, m
     n_seal: int                 # sealing spheres per side of the lattice
-    n_rough: int                # rough spheres per side of the lattice
+    rough_xy: np.ndarray        # (n_rough, 2) x, y of the rough-layer spheres (both walls), m
+    rough_d: np.ndarray         # (n_rough,) their diameters, m
+    rough_offset: np.ndarray    # (n_rough,) reference plane minus sphere centre (bottom wall), m
+    seal_offset: float          # reference plane minus sealing-layer centre plane, m
     z_bottom_wall: float        # centres of the bottom rough layer, m
     z_top_wall: float           # initial centres of the top rough layer, m
     counts: np.ndarray          # (n_species,) mobile particles per species
@@ -88,9 +102,31 @@ class Cell:
         return self.side * self.side
 
     @property
+    def n_rough(self):
+        """Spheres in one wall's rough layer."""
+        return len(self.rough_d)
+
+    @property
     def n_wall_atoms(self):
         """Atoms in one wall (both layers)."""
-        return self.n_seal**2 + self.n_rough**2
+        return self.n_seal**2 + self.n_rough
+
+    def rough_z_offsets(self):
+        """Height of each rough sphere's centre below the wall's reference plane, m (negative:
+        above it). Mirrored for the top wall."""
+        return self.rough_offset
+
+    @property
+    def xcm_offset(self):
+        """Reference plane minus the wall's centre of mass along z (bottom wall; mirrored for the
+        top), m: every wall atom has the same mass."""
+        return (self.seal_offset * self.n_seal**2 + self.rough_z_offsets().sum()) / self.n_wall_atoms
+
+    @property
+    def mobile_clearance(self):
+        """Reference plane to the highest point of the rough layer (bottom wall), m: the loose
+        packing starts above it."""
+        return float(np.max(0.5 * self.rough_d - self.rough_offset))
 
     @property
     def wall_diameter(self):
@@ -132,6 +168,34 @@ def _random_packing(diam, side, z_lo, z_hi, rng, max_tries=20000):
     return pos
 
 
+def _random_rough_layer(d_species, volume_fractions, side, depth, rng, max_failures=ROUGH_FAILURES):
+    """Random sequential addition of non-overlapping spheres in a slab above a plane (periodic
+    square of `side`), the bottom of each sphere at a uniform random height in [0, depth] above
+    the plane; largest species first, species i added until its spheres' cross-sections cover
+    volume_fractions[i] * ROUGH_COVERAGE of the area (a plane section through a random mixture
+    shows each species' volume fraction as its area fraction, Delesse's principle), the smallest
+    species then filling the rest until `max_failures` consecutive placements fail.
+    Returns (xy (n, 2), bottom heights (n,), d (n,)), m."""
+    xyz, dd = np.empty((0, 3)), np.empty(0)
+    order = np.argsort(-np.asarray(d_species))
+    area = side * side
+    for rank, i in enumerate(order):
+        d = float(d_species[i])
+        target = np.inf if rank == len(order) - 1 else volume_fractions[i] * ROUGH_COVERAGE * area
+        covered, failures = 0.0, 0
+        while covered < target and failures < max_failures:
+            p = np.array([*rng.uniform(0.0, side, 2), rng.uniform(0.0, depth) + 0.5 * d])
+            delta = xyz - p
+            delta[:, :2] -= side * np.round(delta[:, :2] / side)
+            if np.any(np.einsum("ij,ij->i", delta, delta) < (0.5 * (dd + d)) ** 2):
+                failures += 1
+                continue
+            xyz, dd = np.vstack([xyz, p]), np.append(dd, d)
+            covered += 0.25 * np.pi * d * d
+            failures = 0
+    return xyz[:, :2], xyz[:, 2] - 0.5 * dd, dd
+
+
 def build_cell(material, particle_count, gap, seed):
     """Box, walls, exact species counts and a seeded loose initial packing for `material`."""
     species = material["species"]
@@ -146,20 +210,27 @@ def build_cell(material, particle_count, gap, seed):
     side = max(np.sqrt(v_solid / (PHI_GUESS * gap)), MIN_SIDE_DIAMETERS * d_r)
     n_seal = int(np.ceil(side / d_s))
     side = n_seal * d_s
-    n_rough = max(1, int(round(side / (ROUGH_SPACING_DIAMETERS * d_r))))
     height_loose = v_solid / (PHI_LOOSE * side * side)
-    z_bottom = d_s + 0.5 * d_r                 # rough layer rests on the sealing layer
-    z_lo_mobile = z_bottom + 0.5 * d_r
-    z_hi_mobile = z_lo_mobile + height_loose
-    z_top = z_hi_mobile + 0.5 * d_r
+    depth = ROUGH_DEPTH_DIAMETERS * d_r
+    # reference plane: centres of d_max spheres whose bottoms sit mid-depth above the seal's top
+    z_bottom = d_s + 0.5 * depth + 0.5 * d_r
     rng = np.random.default_rng(seed)
+    volume = counts * d_species**3
+    rough_xy, rough_bottom, rough_d = _random_rough_layer(d_species, volume / volume.sum(), side, depth, rng)
+    rough_offset = z_bottom - (d_s + rough_bottom + 0.5 * rough_d)
+    seal_offset = z_bottom - 0.5 * d_s
+    clearance = float(np.max(0.5 * rough_d - rough_offset))     # reference plane to the layer's top
+    z_lo_mobile = z_bottom + clearance
+    z_hi_mobile = z_lo_mobile + height_loose
+    z_top = z_hi_mobile + clearance
     order = np.argsort(-diameters, kind="stable")
     positions = np.empty((len(diameters), 3))
     positions[order] = _random_packing(diameters[order], side, z_lo_mobile, z_hi_mobile, rng)
     rho = material["solid_density_kg_m3"]
     dt = RAYLEIGH_FRACTION * rayleigh_time(d_s, rho, material["youngs_modulus_Pa"], material["poisson_ratio"])
-    return Cell(side=side, z_hi=z_top + 0.5 * d_r + d_s + 0.5 * d_r, seal_diameter=d_s, rough_diameter=d_r,
-                n_seal=n_seal, n_rough=n_rough, z_bottom_wall=z_bottom, z_top_wall=z_top, counts=counts,
+    return Cell(side=side, z_hi=z_top + seal_offset + 0.5 * d_s, seal_diameter=d_s, rough_diameter=d_r,
+                n_seal=n_seal, rough_xy=rough_xy, rough_d=rough_d, rough_offset=rough_offset,
+                seal_offset=seal_offset, z_bottom_wall=z_bottom, z_top_wall=z_top, counts=counts,
                 positions=positions, species=species_of, diameters=diameters, timestep=float(dt))
 
 
@@ -183,14 +254,17 @@ def write_data_file(path, cell, density):
         lines.append(f"{i + 1} {cell.species[i] + 1} {cell.diameters[i]:.9e} {density:.6e} {x:.9e} {y:.9e} {z:.9e}")
     next_id = n_mobile + 1
     d_s, d_r = cell.seal_diameter, cell.rough_diameter
-    seal_gap = 0.5 * d_r + 0.5 * d_s            # rough-layer centre to sealing-layer centre
-    layers = ((n_species + 1, cell.z_bottom_wall - seal_gap, d_s, cell.n_seal),
-              (n_species + 1, cell.z_bottom_wall, d_r, cell.n_rough),
-              (n_species + 2, cell.z_top_wall, d_r, cell.n_rough),
-              (n_species + 2, cell.z_top_wall + seal_gap, d_s, cell.n_seal))
-    for wall_type, z, d, n in layers:
-        rho = mass / (np.pi / 6.0 * d**3)
-        for x, y in _lattice(n, cell.side):
+    seal_gap = cell.seal_offset                 # reference plane to sealing-layer centre
+    seal_xy = _lattice(cell.n_seal, cell.side)
+    dz = cell.rough_z_offsets()
+    seal = np.full(len(seal_xy), d_s)
+    layers = ((n_species + 1, seal_xy, cell.z_bottom_wall - seal_gap + 0 * seal, seal),
+              (n_species + 1, cell.rough_xy, cell.z_bottom_wall - dz, cell.rough_d),
+              (n_species + 2, cell.rough_xy, cell.z_top_wall + dz, cell.rough_d),
+              (n_species + 2, seal_xy, cell.z_top_wall + seal_gap + 0 * seal, seal))
+    for wall_type, xy, zs, ds in layers:
+        for (x, y), z, d in zip(xy, zs, ds):
+            rho = mass / (np.pi / 6.0 * d**3)
             lines.append(f"{next_id} {wall_type} {d:.9e} {rho:.6e} {x:.9e} {y:.9e} {z:.9e}")
             next_id += 1
     header = (f"LIGGGHTS data file: shear cell (SI units)\n\n{next_id - 1} atoms\n{n_species + 2} atom types\n\n"

@@ -28,9 +28,21 @@ Cell kinds (all start from the same compaction):
   across the gap by rho_b a gap / p; through the dense-flow rheology mu(I) the shear rate varies
   across the gap: an imposed shear-rate gradient. The walls (prescribed speeds) take up the net
   force.
-* ``gravity``: gravity g along -z (across the gap, towards the bottom wall) on the mobile grains
-  from the start of shearing, so fines percolate towards the bottom wall. The top wall still
-  carries p; the bottom wall carries p + rho_b g gap.
+* ``gravity``: gravity g across the gap (along -z, towards the bottom wall) on the mobile grains
+  from the start of shearing, so fines percolate towards the bottom wall; the top wall still
+  carries p, the bottom wall p + rho_b g gap. Gravity alone leaves the shear stress uniform while
+  the pressure grows towards the bottom, so tau/p falls below the flow's friction there and the
+  bottom of the bed jams into a plug riding with the bottom wall (measured: with g along -z only,
+  the lower half of the glass_beads and lytag_binary default cells moved with the wall). The cell
+  is therefore tilted like an inclined chute: the body acceleration is (-mu_t g, 0, -g) with
+  mu_t = conditions.gravity_tilt_friction set to the friction tau/p that the plain cell measures
+  (`effective_friction` in its trajectory). With tau the shear stress opposing each wall's motion
+  (bottom wall +U, top wall -U), the x momentum balance of the bed is tau_bottom - tau_top =
+  -rho_b a_x gap, so a_x = -mu_t g makes tau grow towards the bottom as p does (measured: with
+  +mu_t g the bottom jammed faster), and tau/p = mu_t everywhere when the top wall carries mu_t p:
+  a uniform inertial number, and the shear rate varies only as sqrt(p) (I = gamma_dot d /
+  sqrt(p / rho_s)), d ln(gamma_dot)/dz = -rho_b g / (2 p), a few 1/m, which the coefficients
+  stage measures and corrects for. Percolation is driven by the component across the gap.
 """
 
 from pathlib import Path
@@ -48,15 +60,18 @@ THERMO_LINES = 40        # thermo output lines per run phase, roughly
 # the core grains decays to 1/e in 0.038-0.046 strain units for lytag_binary and 0.072-0.077 for
 # polypropylene (measured on the default cells at 20 1/s, y and z components, dumped every 0.002),
 # so the plain cell is dumped every 0.003: 1/13 to 1/25 of the decay time, for Green-Kubo
-# integrals. 12 strain units of sample after 20 of shearing: after only 5, the core rate of the
+# integrals. 20 strain units of sample (below) after 20 of shearing: after only 5, the core rate of the
 # default cells still drifted while the wall zones settled (lytag_ternary 26.8 -> 22.2 1/s,
 # lytag_binary 19.9 -> 12.8 1/s between the sample halves); after 20, lytag_ternary's halves
 # agree within 1.2 % and its core profile is linear within 0.6 % (measured, serial). The variant cells serve direct drift measurements (mean displacement of each
 # species over many strain units), which need long runs but not the short-time correlation: they
-# are dumped every 0.02 and sampled for 40 strain units.
+# are dumped every 0.02 and sampled for 40 strain units. At 30-40 1/s (I ~ 0.13-0.14, the
+# material files) the coarse grains' running Green-Kubo integral still rose by ~15 % between lags
+# of 0.3 and 0.6 strain units (lytag_binary, 12-strain sample: 8 blocks, lags to half a block), so
+# the plain cell samples 20 strain units, lags to 1 strain unit.
 SIZES = {
     "default": {
-        "shear": {"steady_strain": 20.0, "sample_strain": 12.0, "dump_strain": 0.003},
+        "shear": {"steady_strain": 20.0, "sample_strain": 20.0, "dump_strain": 0.003},
         "variant": {"steady_strain": 5.0, "sample_strain": 40.0, "dump_strain": 0.02},
     },
     # quick: for tests of the machinery, not for coefficients (the short-time correlation is not
@@ -66,7 +81,7 @@ SIZES = {
     # run passes the 10 % steadiness check depends on the realisation (lytag_ternary on 2 ranks
     # fails it; with 10 strain units of shearing instead of 3, serial lytag_binary failed it).
     "quick": {
-        "shear": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.01},
+        "shear": {"steady_strain": 5.0, "sample_strain": 16.0, "dump_strain": 0.01},
         "variant": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.02},
     },
 }
@@ -92,7 +107,8 @@ def body_acceleration(material, cell_kind):
     if cell_kind == "shear_gradient":
         return np.array([c["gradient_accel_m_s2"], 0.0, 0.0])
     if cell_kind == "gravity":
-        return np.array([0.0, 0.0, -c["gravity_m_s2"]])
+        g = c["gravity_m_s2"]
+        return np.array([-c["gravity_tilt_friction"] * g, 0.0, -g])
     return np.zeros(3)
 
 
@@ -118,9 +134,8 @@ def render_deck(material, cell, conditions, steps, cell_kind, n_procs, data_file
     n_types = n_species + 2
     p = material["conditions"]["pressure_Pa"]
     n_w = cell.n_wall_atoms
-    # centre of mass of a wall (equal-mass atoms) -> centre plane of its rough layer
-    seal_gap = 0.5 * (cell.rough_diameter + cell.seal_diameter)
-    xcm_offset = seal_gap * cell.n_seal**2 / cell.n_wall_atoms
+    # centre of mass of a wall (equal-mass atoms) -> reference plane of its rough layer
+    xcm_offset = cell.xcm_offset
 
     def per_type(value):
         return " ".join([f"{value:.6g}"] * n_types)
@@ -149,7 +164,7 @@ def render_deck(material, cell, conditions, steps, cell_kind, n_procs, data_file
         "timestep_s": f"{cell.timestep:.9g}",
         "wall_damping_kg_s": f"{p * cell.wall_area / (n_w * V_COMPACT):.9g}",
         "wall_force_per_atom_N": f"{-p * cell.wall_area / n_w:.9g}",
-        "wall_area_m2": f"{cell.wall_area:.9g}",
+        "wall_area_m2": f"{cell.wall_area:.9g}", "n_wall_atoms": n_w,
         "wall_speed_m_s": f"{conditions['wall_speed_m_s']:.9g}",
         "thermo_every": max(1, steps["n_steady"] // THERMO_LINES),
         "body_force": body, **steps,

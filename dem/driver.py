@@ -119,7 +119,7 @@ def _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw
     m = analysis.measure(raw["position"], raw["velocity"], raw["diameter"], cell.side, walls,
                          cell.wall_diameter, mass_mean_d, conditions["wall_speed_m_s"])
     pressure = material["conditions"]["pressure_Pa"]
-    seal_gap = 0.5 * (cell.rough_diameter + cell.seal_diameter)
+    seal_gap = cell.seal_offset
     analysis.check_run(m, n_expected, raw["position"].shape[1], raw["position"][:, :, 2], pressure, cell_kind,
                        (m["z_bottom_m"] - seal_gap, m["z_top_m"] + seal_gap))
     species = raw["types"] - 1
@@ -152,9 +152,13 @@ def _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw
         "profile_max_deviation": m["profile_max_deviation"],
         "profile_z_m": m["profile_z_m"] - z0, "profile_ux_m_s": m["profile_ux_m_s"],
         "wall_stress_Pa": m["wall_stress_Pa"], "gap_m": m["gap_m"],
+        "shear_stress_top_Pa": m["shear_stress_top_Pa"], "shear_stress_bottom_Pa": m["shear_stress_bottom_Pa"],
+        "effective_friction": m["shear_stress_top_Pa"] / m["wall_stress_Pa"],
         "z_bottom_wall_m": 0.0, "z_top_wall_m": m["gap_m"],
         "wall_rough_diameter_m": cell.rough_diameter, "wall_seal_diameter_m": cell.seal_diameter,
-        "wall_rough_spacing_m": cell.side / cell.n_rough, "box_side_m": cell.side,
+        "wall_rough_spacing_m": cell.side / np.sqrt(cell.n_rough), "box_side_m": cell.side,
+        "wall_rough_diameters_m": cell.rough_d, "wall_rough_kind": "random bumpy layer of the mixture",
+        "wall_rough_depth_m": cellmod.ROUGH_DEPTH_DIAMETERS * cell.rough_diameter,
         "youngs_modulus_Pa": material["youngs_modulus_Pa"], "poisson_ratio": material["poisson_ratio"],
         "restitution": material["restitution"], "friction": material["friction"],
         "rolling_friction": material["rolling_friction"], "seed": material["conditions"]["seed"],
@@ -170,6 +174,7 @@ def _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw
                       box_edges=np.array([cell.side, cell.side, m["gap_m"]]), parameters=params)
     summary = {k: params[k] for k in ("material_name", "cell_kind", "size", "shear_rate_s", "apparent_shear_rate_s",
                                       "nominal_shear_rate_s", "solid_fraction", "wall_stress_Pa", "gap_m",
+                                      "shear_stress_top_Pa", "shear_stress_bottom_Pa", "effective_friction",
                                       "profile_max_deviation", "sampled_strain", "liggghts_wall_time_s",
                                       "particle_steps_per_s", "n_procs")}
     summary.update(n_particles=n_expected, n_atoms=n_atoms, n_steps=n_steps, n_frames=len(raw["steps"]),

@@ -65,7 +65,11 @@ def read_dump(path):
 
 
 def read_wall_file(path):
-    """Wall history: dict of steps, z_top_m, z_bottom_m, wall_stress_Pa (arrays)."""
+    """Wall history: dict of steps, z_top_m, z_bottom_m, wall_stress_Pa and, when recorded, the
+    shear stresses shear_stress_top_Pa, shear_stress_bottom_Pa (Pa, along the flow; arrays)."""
     table = np.loadtxt(path, comments="step", ndmin=2)
-    return {"steps": table[:, 0].astype(np.int64), "z_top_m": table[:, 1], "z_bottom_m": table[:, 2],
-            "wall_stress_Pa": table[:, 3]}
+    out = {"steps": table[:, 0].astype(np.int64), "z_top_m": table[:, 1], "z_bottom_m": table[:, 2],
+           "wall_stress_Pa": table[:, 3]}
+    if table.shape[1] >= 6:
+        out["shear_stress_top_Pa"], out["shear_stress_bottom_Pa"] = table[:, 4], table[:, 5]
+    return out

@@ -54,7 +54,11 @@ CONDITIONS_SCHEMA = {
     "particle_count": (int, "", REQUIRED, (50, 10_000_000), "mobile particles, default size"),
     "quick_gap_m": (float, "m", REQUIRED, (1.0e-3, 1.0), "target gap, quick size"),
     "quick_particle_count": (int, "", REQUIRED, (50, 10_000_000), "mobile particles, quick size"),
-    "gravity_m_s2": (float, "m s-2", 9.81, (0.0, 100.0), "gravity magnitude, 'gravity' cell"),
+    "gravity_m_s2": (float, "m s-2", 9.81, (0.0, 100.0),
+                     "gravity across the gap (component along -z), 'gravity' cell"),
+    "gravity_tilt_friction": (float, "", REQUIRED, (0.0, 2.0),
+                              "'gravity' cell: along-flow body acceleration / gravity across the gap "
+                              "(set to the flow's friction tau/p so tau/p stays uniform; dem/deck.py)"),
     "gradient_accel_m_s2": (float, "m s-2", REQUIRED, (0.0, 100.0),
                             "uniform body acceleration along +x, 'shear_gradient' cell"),
     "seed": (int, "", 10007, (10001, 2**31 - 1), "random seed (a prime above 10000)"),

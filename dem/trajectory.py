@@ -5,10 +5,10 @@ One HDF5 file per shear-cell run, in the H5MD layout (https://www.nongnu.org/h5m
     /h5md                              attrs: version = [1, 1]; /h5md/author, /h5md/creator
     /particles/all/box                 attrs: dimension = 3, boundary = [periodic, periodic, none]
     /particles/all/box/edges           (3,) box lengths in m (z: the gap between the wall bands' centres)
-    /particles/all/position/value      (n_frames, n_particles, 3) float64, unwrapped positions, m
+    /particles/all/position/value      (n_frames, n_particles, 3) float32, unwrapped positions, m
     /particles/all/position/time       (n_frames,) float64, s (time since the start of sampling)
     /particles/all/position/step       (n_frames,) int64, DEM step
-    /particles/all/velocity/value      (n_frames, n_particles, 3) float64, m/s (time, step: links)
+    /particles/all/velocity/value      (n_frames, n_particles, 3) float32, m/s (time, step: links)
     /particles/all/species             (n_particles,) int32, index into the material's size classes
     /particles/all/diameter            (n_particles,) float64, m
     /parameters                        attrs, SI units, named with their unit in the key:
@@ -24,6 +24,12 @@ One HDF5 file per shear-cell run, in the H5MD layout (https://www.nongnu.org/h5m
         material_yaml                  the material file's text, verbatim
         material_sha256                its hash
         cell_kind                      "shear" | "shear_gradient" | "gravity"
+
+Precision: positions and velocities are stored as float32 (read back as float64), which halves
+the files (the default cells' trajectories were 250-670 MB as float64). Measured on the
+lytag_binary default cell (4148 frames, 2500 grains): rounding to float32 moves positions by at
+most 3.0e-8 m and velocities by 9.9e-8 m/s, and changes the Green-Kubo D, D_T and the Einstein D
+of both species by less than 4e-8 relative, against block standard errors of 3-7 %.
 
 Geometry convention: flow along x, velocity gradient along z (walls normal to z), periodic in x, y.
 Only mobile particles are stored (wall particles are not).
@@ -75,7 +81,7 @@ def write_trajectory(path, traj, creator="coreflow-segregation dem"):
         box.create_dataset("edges", data=np.asarray(traj.box_edges, dtype=np.float64))
         for name, data in (("position", traj.position), ("velocity", traj.velocity)):
             g = part.create_group(name)
-            g.create_dataset("value", data=np.asarray(data, dtype=np.float64),
+            g.create_dataset("value", data=np.asarray(data, dtype=np.float32),
                              chunks=(1,) + np.shape(data)[1:], compression="gzip", compression_opts=4)
             g.create_dataset("time", data=np.asarray(traj.time, dtype=np.float64))
             g.create_dataset("step", data=np.asarray(traj.step, dtype=np.int64))
@@ -106,8 +112,8 @@ def read_trajectory(path, frames=slice(None)):
         return Trajectory(
             time=part["position/time"][frames],
             step=part["position/step"][frames],
-            position=part["position/value"][frames],
-            velocity=part["velocity/value"][frames],
+            position=part["position/value"][frames].astype(np.float64),
+            velocity=part["velocity/value"][frames].astype(np.float64),
             species=part["species"][()],
             diameter=part["diameter"][()],
             box_edges=part["box/edges"][()],

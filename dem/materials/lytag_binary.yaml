@@ -25,21 +25,29 @@ conditions:
   # rho_b g D / (4 mu_w K) (1 - exp(-4 mu_w K z / D)) ~ 1.6 kPa with rho_b ~ 500 kg/m3, mu_w K ~ 0.16,
   # z ~ 0.4 m; the flowing core is partly unloaded by arching, so 1 kPa.
   pressure_Pa: 1000.0
-  # Nominal shear rate 2U/gap = 20 1/s: inertial number I = gamma_dot d / sqrt(p / rho_s) ~ 0.065,
-  # dense flow. The channel edges of the hopper shear at ~2-15 1/s (Q = 2.8e-3 m3/s gives
-  # ~0.1-0.6 m/s across shear bands of ~10 d), but at 10 1/s (I ~ 0.03) this cell is
-  # quasi-static: the shear band wanders and locks to a wall, the core rate changed by 30 %
-  # between the halves of an 8-strain sample (measured); at 20 1/s the core profile is linear
-  # within 3 % and the halves agree within 6 % (measured, serial and 2 MPI ranks). In the dense regime D and S scale with gamma_dot d^2, so the
-  # coefficients transfer to the scene's local shear rate by that scaling.
-  wall_speed_m_s: 0.5
+  # Nominal shear rate 2U/gap = 40 1/s: inertial number I = gamma_dot d_mass_mean / sqrt(p / rho_s)
+  # ~ 0.13, dense inertial flow. The hopper's channel edges shear at only ~2-15 1/s (I ~ 0.01-0.05),
+  # but a cell that small is not uniform there: near the quasi-static end mu(I) is flat, tiny
+  # stress fluctuations move the shear band, and it wanders or locks to a wall (measured, quick
+  # cell at 20 1/s, I ~ 0.066: shear rate 17 / 23 / 33 1/s in the lower / middle / upper third of
+  # the core; default cell: the core took 14 1/s of the 22 1/s that 2U/h asks, the rest going
+  # into fines-rich wall layers). At 40 1/s the thirds are 43 / 49 / 47 1/s (quick). In the
+  # dense regime D and S scale with gamma_dot d^2 (coefficient files give the scaled values), so
+  # they transfer to the scene's local shear rate by that scaling.
+  wall_speed_m_s: 1.0
   gap_m: 0.05             # ~10 coarse diameters; the analysed core (wall layers excluded) ~ 5
   particle_count: 2500
   quick_gap_m: 0.05        # quick size: the default gap in a narrower box (fewer grains)
   quick_particle_count: 1000
   gravity_m_s2: 9.81
+  # 'gravity' cell tilt (dem/deck.py): the friction tau/p of the plain cell at these conditions,
+  # 0.478 (measured, quick cell at 40 1/s), so that tau/p stays uniform under gravity.
+  gravity_tilt_friction: 0.48
   # 'shear_gradient' cell: uniform acceleration along +x; the shear-stress/pressure ratio then
-  # varies by rho_b a gap / p ~ 0.05 across the gap, so the shear rate varies across it. With a
-  # span of 0.1 the low-stress side jammed (a plug moving with the bottom wall; measured, quick).
+  # varies by rho_b a gap / p ~ 0.044 across the gap, so the shear rate varies across it. With a
+  # span of 0.1 the low-stress side jammed (a plug moving with the bottom wall; measured, quick,
+  # 20 1/s); at 40 1/s a span of 0.044 gives lower / middle / upper core thirds at 32 / 40 / 45
+  # 1/s, the lower third slowing from 45 to 21 1/s over 12 strain units (quick), and a span of
+  # 0.022 gives no gradient above the noise (44 / 47 / 47 1/s).
   gradient_accel_m_s2: 2.0
   seed: 10007

@@ -22,11 +22,14 @@ conditions:
   # (rho_b ~ 500 kg/m3, mu_w K ~ 0.16, z ~ 0.38 m), arching in the
   # flowing core lowers it; 1 kPa as for the binary, so the two lytag cells are comparable.
   pressure_Pa: 1000.0
-  wall_speed_m_s: 0.8     # nominal 2U/gap = 20 1/s (I ~ 0.1), see lytag_binary.yaml
+  # nominal 2U/gap = 30 1/s, I ~ 0.14 with the mass-mean 5.3 mm (see lytag_binary.yaml for why not
+  # lower); quick cell: core 35.9 1/s, halves 36.0 / 35.8 1/s, tau/p = 0.503 (measured)
+  wall_speed_m_s: 1.2
   gap_m: 0.08             # ~10 coarse diameters: the 7.8 mm class needs room beside the walls
   particle_count: 3500
   quick_gap_m: 0.08        # quick size: the default gap in a narrower box (fewer grains)
   quick_particle_count: 1300
   gravity_m_s2: 9.81
+  gravity_tilt_friction: 0.50  # tau/p of the plain cell (quick, 30 1/s: 0.503); dem/deck.py
   gradient_accel_m_s2: 1.25  # rho_b a gap / p ~ 0.05; see lytag_binary.yaml
   seed: 10009

@@ -18,11 +18,12 @@ conditions:
   # (rho_b ~ 540 kg/m3, mu_w K ~ 0.16, z ~ 0.47 m); flowing
   # core partly unloaded, so 1 kPa.
   pressure_Pa: 1000.0
-  wall_speed_m_s: 0.6     # nominal 2U/gap = 20 1/s, I ~ 0.1 (dense regime); see lytag_binary.yaml
+  wall_speed_m_s: 0.9     # nominal 2U/gap = 30 1/s, I ~ 0.14 (dense regime); see lytag_binary.yaml
   gap_m: 0.06             # 12 diameters
   particle_count: 1500
   quick_gap_m: 0.06        # quick size: the default gap in a narrower box (fewer grains)
   quick_particle_count: 800
   gravity_m_s2: 9.81
+  gravity_tilt_friction: 0.45  # tau/p of the plain cell; dem/deck.py (single species: no segregation)
   gradient_accel_m_s2: 1.55  # rho_b a gap / p ~ 0.05; see lytag_binary.yaml
   seed: 10037

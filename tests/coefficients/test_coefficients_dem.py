@@ -1,9 +1,13 @@
-"""The quick LIGGGHTS shear cell: Green-Kubo D/(gamma_dot d^2) in the literature's range.
+"""The quick LIGGGHTS shear cell: Green-Kubo D/(gamma_dot d_bar^2) in the literature's range.
 
 Literature (../design/PHYSICS.md): D/(gamma_dot d^2) ~ 0.02-0.05 in dense sheared flows (Utter and
-Behringer 2004; Fan et al. 2014 use 0.042); the issue asks for 0.01-0.1 on the quick cell. The
-quick cells take ~10-30 s each on one core; the two binary materials run in the default test
-group, the ternary and single-species ones under `-m slow`.
+Behringer 2004; Fan et al. 2014 use 0.042); the issue asks for 0.01-0.1 on the quick cell. In a
+mixture the literature's d is the local mean diameter d_bar: Fan et al. (2014) find both species'
+D collapse on 0.042 gamma_dot d_bar^2. Scaled by its own diameter instead, a fine species is
+inflated by (d_bar/d_fine)^2 (lytag_binary fines, quick cell at 20 1/s: 0.107 own-diameter); the
+test uses `diffusion_scaled_mixture` (coefficients/coefficient_file.py). The quick cells take
+~15-25 s each on one core; the two binary materials run in the default test group, the ternary
+and single-species ones under `-m slow`.
 """
 
 import shutil
@@ -20,14 +24,8 @@ pytestmark = [pytest.mark.liggghts,
 
 
 @pytest.mark.parametrize("material", [
-    pytest.param("glass_beads", marks=pytest.mark.xfail(strict=True, reason=(
-        "known, issue 5: the quick glass_beads cell fails the DEM stage's own steadiness check "
-        "(core shear rate 25.1 then 21.2 1/s in the two halves of the sample, 10% allowed); the "
-        "core rate of these cells wanders by 10-30% over ~10 strain units"))),
-    pytest.param("lytag_binary", marks=pytest.mark.xfail(strict=True, reason=(
-        "known, issue 6: quick lytag_binary gives D/(gamma_dot d^2) = 0.107 for the fines, above "
-        "the 0.1 bound; scaled by the species' own diameter, the fines' value is inflated by "
-        "(d_mix/d_fine)^2 relative to the literature's mixture-diameter scaling"))),
+    "glass_beads",
+    "lytag_binary",
     pytest.param("lytag_ternary", marks=pytest.mark.slow),
     pytest.param("polypropylene", marks=pytest.mark.slow),
 ])
@@ -39,7 +37,7 @@ def test_quick_dem_diffusion_in_literature_range(material, tmp_path):
     assert doc["dem_conditions"]["shear_rate_s"] > 0
     for name, sp in doc["species"].items():
         assert sp["plateau_reached"], (name, doc["warnings"])
-        scaled = sp["diffusion_scaled"]["value"]
+        scaled = sp["diffusion_scaled_mixture"]["value"]
         assert 0.01 <= scaled <= 0.1, (material, name, scaled)
         check = doc["cross_checks"]["green_kubo_vs_einstein"]["species"][name]
         assert check["agree"] is True, (material, name, check)

@@ -57,3 +57,38 @@ def test_difference_from_mixture_sums_to_zero():
     diff, err = difference_from_mixture([1.0, 2.0, 5.0], [0.1, 0.1, 0.1], c)
     assert c @ diff == pytest.approx(0.0, abs=1e-14)
     assert np.all(err > 0)
+
+
+def test_tilted_gravity_cell_measures_percolation_across_the_gap():
+    # the gravity cell is tilted like a chute, g = (-mu_t g_z, 0, -g_z): the along-flow part
+    # drives no drift across the gap, so P comes from the drift along -z rescaled by |g_z| only
+    g_z = 4.9
+    w = np.array([[0, 0, 0], [0, 0, -6e-3]])
+    traj = ornstein_uhlenbeck_cell(**BINARY, drift=w, gravity=np.array([-1.2 * g_z, 0.0, -g_z]),
+                                   cell_kind="gravity", seed=10079)
+    out = direct_percolation(traj)
+    assert out["gravity_across_gap_m_s2"] == pytest.approx(g_z)
+    c = volume_composition(traj)
+    relative, _ = difference_from_mixture(-w[:, 2], np.zeros(2), c)
+    for i, name in enumerate(traj.parameters["species_names"]):
+        p = out["species"][name]["difference_m2_s"]
+        truth = out["d_bar_m"] * relative[i] * 9.80665 / g_z      # not / |g| = 1.56 g_z
+        assert abs(p["value"] - truth) <= 3 * p["stderr"], (name, p, truth)
+        assert abs(p["value"] - truth * g_z / np.hypot(1.2 * g_z, g_z)) > 3 * p["stderr"]
+
+
+def test_jackknife_ratio_error_matches_the_scatter_of_replicates():
+    # ratio of block means with noisy numerator and denominator: the jackknife error must match
+    # the scatter of the estimate over independent replicates (within 25 %)
+    from coefficients.analysis import jackknife_ratio
+    rng = np.random.default_rng(10091)
+    estimates, errors = [], []
+    for _ in range(400):
+        g = 20.0 + 4.0 * rng.standard_normal(8)           # per-block gradient, 1/m
+        r = 1e-5 * g + 2e-5 * rng.standard_normal(8)      # drift = S G + noise, m/s
+        value, err = jackknife_ratio(r[:, None], g)
+        estimates.append(value[0])
+        errors.append(err[0])
+    estimates = np.array(estimates)
+    assert np.mean(estimates) == pytest.approx(1e-5, rel=0.05)
+    assert np.median(errors) == pytest.approx(np.std(estimates), rel=0.25)

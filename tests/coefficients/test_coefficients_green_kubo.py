@@ -48,11 +48,12 @@ def test_einstein_agrees_with_green_kubo_and_truth(result):
         assert abs(e.value - d.value) <= 2 * np.hypot(e.stderr, d.stderr)
 
 
-def test_shear_segregation_of_gaussian_process_is_twice_d(result):
-    # Isserlis: for a Gaussian velocity process D_T = D, hence S = 2 D (estimators docstring)
+def test_shear_segregation_of_gaussian_process_is_minus_twice_d(result):
+    # Isserlis: for a Gaussian velocity process D_T = D, hence S = -2 D (estimators docstring:
+    # the ideal-gas limit, each species drifts towards low temperature in proportion to its D)
     for name, truth in zip(result["names"], true_diffusion(BINARY)):
         s = result["species"][name].shear_segregation
-        assert abs(s.value - 2 * truth) <= 3 * s.stderr, (name, s.value, 2 * truth, s.stderr)
+        assert abs(s.value + 2 * truth) <= 3 * s.stderr, (name, s.value, -2 * truth, s.stderr)
 
 
 def test_percolation_follows_mobility_times_size_force(result):

@@ -41,10 +41,44 @@ def test_cell_packing_has_no_overlaps(name, size):
         delta[..., :2] -= cell.side * np.round(delta[..., :2] / cell.side)
         dist = np.sqrt((delta**2).sum(-1)) + np.eye(len(d)) * 1.0
         assert np.all(dist >= 0.5 * (d[:, None] + d[None, :]) * (1 - 1e-12))
-    assert np.all(pos[:, 2] - 0.5 * d >= cell.z_bottom_wall + 0.5 * cell.rough_diameter - 1e-12)
-    assert np.all(pos[:, 2] + 0.5 * d <= cell.z_top_wall - 0.5 * cell.rough_diameter + 1e-12)
+    assert np.all(pos[:, 2] - 0.5 * d >= cell.z_bottom_wall + cell.mobile_clearance - 1e-12)
+    assert np.all(pos[:, 2] + 0.5 * d <= cell.z_top_wall - cell.mobile_clearance + 1e-12)
     assert cell.timestep == pytest.approx(0.2 * cellmod.rayleigh_time(
         cell.seal_diameter, material["solid_density_kg_m3"], material["youngs_modulus_Pa"], material["poisson_ratio"]))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_rough_wall_is_a_random_layer_of_the_mixture(name, tmp_path):
+    # a disordered, bumpy layer of the bed's own sizes on the sealing layer: no overlaps
+    # (periodic, 3-d), each coarser species covering its volume fraction of the area (Delesse),
+    # bottoms spread over the rough depth, and the walls' centre-of-mass offset as the data
+    # file's atoms give it
+    material = load_material(MATERIALS / f"{name}.yaml")
+    cond = deck.run_conditions(material, "default")
+    cell = cellmod.build_cell(material, cond["particle_count"], cond["gap_m"], material["conditions"]["seed"])
+    d = cell.rough_d
+    xyz = np.column_stack([cell.rough_xy, cell.z_bottom_wall - cell.rough_z_offsets()])
+    delta = xyz[:, None, :] - xyz[None, :, :]
+    delta[..., :2] -= cell.side * np.round(delta[..., :2] / cell.side)
+    dist = np.sqrt((delta**2).sum(-1)) + np.eye(len(d))
+    assert np.all(dist >= 0.5 * (d[:, None] + d[None, :]) * (1 - 1e-12))
+    d_species = np.array([s["diameter_m"] for s in material["species"]])
+    volume = cell.counts * d_species**3
+    for i in np.argsort(-d_species)[:-1]:          # all but the finest, which fills the rest
+        covered = np.sum(np.pi / 4 * d[d == d_species[i]] ** 2) / cell.wall_area
+        target = cellmod.ROUGH_COVERAGE * volume[i] / volume.sum()
+        assert target <= covered <= target + np.pi / 4 * d_species[i] ** 2 / cell.wall_area + 1e-12
+    bottoms = xyz[:, 2] - 0.5 * d - cell.seal_diameter       # above the sealing layer's top
+    depth = cellmod.ROUGH_DEPTH_DIAMETERS * cell.rough_diameter
+    assert bottoms.min() >= -1e-12 and bottoms.max() <= depth + 1e-12
+    assert bottoms.std() > 0.2 * depth                        # spread, not one plane
+    cellmod.write_data_file(tmp_path / "cell.data", cell, material["solid_density_kg_m3"])
+    atoms = np.loadtxt(tmp_path / "cell.data", skiprows=11)
+    bottom = atoms[atoms[:, 1] == len(d_species) + 1]
+    assert len(bottom) == cell.n_wall_atoms
+    assert cell.z_bottom_wall - bottom[:, 6].mean() == pytest.approx(cell.xcm_offset, abs=1e-9)  # data file: 10 digits
+    top = atoms[atoms[:, 1] == len(d_species) + 2]
+    assert top[:, 6].mean() - cell.z_top_wall == pytest.approx(cell.xcm_offset, abs=1e-9)  # data file: 10 digits
 
 
 def test_same_seed_same_cell():
@@ -77,7 +111,12 @@ def test_deck_renders(name, cell_kind, tmp_path):
     assert f"run             {steps['n_sample']}" in text
     assert ("fix body mobile gravity" in text) == (cell_kind != "shear")
     if cell_kind == "gravity":
-        assert f"gravity {material['conditions']['gravity_m_s2']:.6g} vector 0 0 -1" in text
+        # tilted like a chute: (-mu_t g, 0, -g), so that tau/p stays uniform across the gap
+        words = text.split("fix body mobile gravity ")[1].split()
+        mag, unit = float(words[0]), np.array([float(w) for w in words[2:5]])
+        g, mu_t = material["conditions"]["gravity_m_s2"], material["conditions"]["gravity_tilt_friction"]
+        assert words[1] == "vector"
+        assert mag * unit == pytest.approx([-mu_t * g, 0.0, -g], rel=1e-5)
     if cell_kind == "shear_gradient":
         assert f"gravity {material['conditions']['gradient_accel_m_s2']:.6g} vector 1 0 0" in text
     # the confining force per wall atom times the wall atoms is p * A
@@ -92,9 +131,9 @@ def test_deck_renders(name, cell_kind, tmp_path):
 def test_schedule_in_strain_units():
     material = load_material(MATERIALS / "lytag_binary.yaml")
     cond = deck.run_conditions(material, "default")
-    assert cond["nominal_shear_rate_s"] == pytest.approx(20.0)
+    assert cond["nominal_shear_rate_s"] == pytest.approx(40.0)
     quick = deck.run_conditions(material, "quick")
-    assert quick["nominal_shear_rate_s"] == pytest.approx(20.0)  # U scales with the quick gap
+    assert quick["nominal_shear_rate_s"] == pytest.approx(40.0)  # U scales with the quick gap
     cell = cellmod.build_cell(material, 200, 0.04, 10007)
     steps = deck.schedule(cell, cond, "default")
     strain_per_step = cond["nominal_shear_rate_s"] * cell.timestep

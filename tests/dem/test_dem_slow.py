@@ -43,12 +43,35 @@ def test_default_binary_cell_on_two_ranks(tmp_path):
     assert p["dump_interval_s"] < 0.1 * _vacf_decay_time(traj)
 
 
-@pytest.mark.parametrize("cell_kind, direction", [("shear_gradient", 0), ("gravity", 2)])
-def test_quick_variant_cells(tmp_path, cell_kind, direction):
+def _third_rates(traj):
+    """Fitted shear rate (1/s) in the lower, middle and upper third of the core."""
+    p = traj.parameters
+    z, ux = traj.position[:, :, 2].ravel(), traj.velocity[:, :, 0].ravel()
+    edges = np.linspace(p["core_z_min_m"], p["core_z_max_m"], 4)
+    return [-np.polyfit(z[(z >= a) & (z < b)], ux[(z >= a) & (z < b)], 1)[0] for a, b in zip(edges[:-1], edges[1:])]
+
+
+@pytest.mark.parametrize("cell_kind", ["shear_gradient", "gravity"])
+def test_quick_variant_cells_flow_everywhere(tmp_path, cell_kind):
+    # the variant cells must shear across the whole core (no plug riding with the bottom wall):
+    # before the gravity cell was tilted, its lower half moved with the wall; a gradient cell with
+    # a stress-ratio span of 0.1 jammed its low-stress side
     out = tmp_path / f"trajectory_{cell_kind}.h5"
     run_cell(MATERIALS / "lytag_binary.yaml", out, size="quick", cell_kind=cell_kind)
-    p = read_trajectory(out, frames=slice(0, 1)).parameters
+    traj = read_trajectory(out)
+    p = traj.parameters
     assert p["cell_kind"] == cell_kind
     g = np.asarray(p["gravity_m_s2"])
-    assert np.count_nonzero(g) == 1 and g[direction] != 0
-    assert p["shear_rate_s"] > 0
+    material = p["material_yaml"]
+    rates = _third_rates(traj)
+    assert min(rates) > 0.5 * p["shear_rate_s"], rates
+    if cell_kind == "shear_gradient":
+        assert g[0] > 0 and g[1] == g[2] == 0
+        assert rates[2] > rates[0]          # the high-stress (top) side shears faster
+    else:
+        assert g[2] < 0 and g[0] == pytest.approx(-float(material.split("gravity_tilt_friction:")[1].split()[0]) * -g[2])
+        # tilted so that tau/p is the same on both walls: bottom wall p + rho_b g_z gap
+        rho_b = p["solid_fraction"] * p["solid_density_kg_m3"]
+        mu_top = p["shear_stress_top_Pa"] / p["pressure_Pa"]
+        mu_bottom = p["shear_stress_bottom_Pa"] / (p["pressure_Pa"] + rho_b * -g[2] * p["gap_m"])
+        assert mu_bottom == pytest.approx(mu_top, rel=0.1)
