@@ -4,8 +4,12 @@ cases/quick_binary_dem.yaml, which reads that file (physics.coefficients: file) 
 
 It runs `snakemake all --configfile config/quick.yaml` for real (LIGGGHTS included) in a temporary
 copy of the workflow files without results/, so the checkout's results/ is never written. About a
-minute on an idle 2-core machine (issue 8 asks for under 3 minutes; the test does not assert
-wall-clock time, it records it as the `chain_wall_s` property of the test report).
+minute and a half on an idle 2-core machine (issue 8 asks for under 3 minutes; the test does not
+assert wall-clock time, it records it as the `chain_wall_s` property of the test report). It runs
+with `--cores 1`, so every job runs alone and LIGGGHTS serially: on cores shared with other work,
+MPI ranks that wait for each other spin and the 2-rank chain took 2-4 times as long (measured on
+a loaded 2-core machine: 118 s serial against 207-430 s on 2 ranks). MPI runs are tested in
+tests/dem.
 
 Also the dry run of `all` in a fresh `git clone` of the checkout (its committed state, as CI and a
 new user get it). The dry runs of the default configuration in a copy of the working tree are in
@@ -38,7 +42,7 @@ def sha256(path):
 
 def quick_snakemake(work, *args, timeout):
     env = dict(os.environ, PYTHONPATH=str(work))
-    proc = subprocess.run([str(SNAKEMAKE), "all", "--profile", "profiles/local", "--cores", "2",
+    proc = subprocess.run([str(SNAKEMAKE), "all", "--profile", "profiles/local", "--cores", "1",
                            *args, "--configfile", "config/quick.yaml"],
                           cwd=work, env=env, capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
