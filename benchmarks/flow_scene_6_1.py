@@ -11,7 +11,9 @@ results/benchmarks/flow_scene_6_1[_xk][tag].{csv,json}:
                                                      # viscosity and factorisation every step
 
 Targets (issue 3): outlet material rate Q +-1% while material remains above the outlet (from the
-moment the channel reaches the surface to 5 s before the stagnant-zone model's end), flowing-zone
+moment the channel reaches the surface to 5 s before the stagnant-zone model's end; also to the
+moment the model's crater apex reaches the outlet plane, 268.8 s of its 276.2 s, after which no
+material is left above the orifice), flowing-zone
 width at 0.47 m within 8% of the stagnant-zone model for t <= 160 s, stagnant speed below 1e-3
 of the outlet speed once the channel is open, discharge end within 8% of 250 s, volume balance
 1e-10. The end of discharge is the first time after which the material rate stays below Q / 2.
@@ -94,6 +96,11 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     t_model_end = model.discharge_end_time
     remains = (t > reach) & (t < t_model_end - 5.0)
     rate_err = np.abs(rate[remains] / Q - 1.0)
+    # the stagnant-zone model's crater apex reaches the outlet plane: no material is left above
+    # the orifice (the last ~7 s of the model's discharge slide in from the sides of the orifice)
+    t_apex = float(np.interp(0.0, model.apex_table[::-1], model.vacated_table[::-1]) / Q)
+    above = (t > reach) & (t < t_apex)
+    rate_err_above = np.abs(rate[above] / Q - 1.0)
     cmp_ = (t <= 160.0) & np.isfinite(cols["width_1e-3"]) & np.isfinite(model_width) & (t > reach)
 
     def werr(key):
@@ -119,6 +126,8 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
         "channel_reaches_surface_model_s": reach,
         "outlet_material_rate_rel_error_max_while_material_remains": float(rate_err.max()),
         "outlet_material_rate_rel_error_median": float(np.median(rate_err)),
+        "model_crater_apex_reaches_outlet_s": t_apex,
+        "outlet_material_rate_rel_error_max_while_apex_above_outlet": float(rate_err_above.max()),
         "material_rate_first_leaves_1pct_s": float(first_bad[0]) if first_bad.size else None,
         "outlet_speedup_max_while_material_remains": float(cols["outlet_speedup"][remains].max()),
         "outlet_speedup_max": st["outlet_speedup_max"],
@@ -140,6 +149,9 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
         "volume_balance_rel_error": balance, "solids_balance_rel_error": st["solids_balance_rel_error"],
         "lost_through_top_m3": float(sum(st["lost_through_top_m3"])),
         "species_phi_mismatch": st["species_phi_mismatch"],
+        "avalanche": st["avalanche"], "avalanche_moved_m3": st["avalanche_moved_m3"],
+        "steps_with_avalanche": st["steps_with_avalanche"],
+        "avalanche_slope_excess_max_dz": st["avalanche_slope_excess_max_dz"],
         "min_species_volume_m3": float(res.final.min()),
         "python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -152,6 +164,8 @@ COMPARE_KEYS = [
     ("factorisations", "factorisations"),
     ("outlet_material_rate_rel_error_max_while_material_remains",
      "outlet rate error, max while material remains"),
+    ("outlet_material_rate_rel_error_max_while_apex_above_outlet",
+     "outlet rate error, max while the model's crater apex is above the outlet"),
     ("material_rate_first_leaves_1pct_s", "rate first leaves Q +-1%, s"),
     ("width_threshold_1e-3_rel_error_max_t_le_160", "width error at 0.47 m, max t <= 160 s"),
     ("width_threshold_1e-3_rel_error_mean_t_le_160", "width error at 0.47 m, mean t <= 160 s"),

@@ -154,6 +154,9 @@ SCHEMA = {
                                          "slice balance in the stress state at rest (the initial "
                                          "pressure). Default null: physics.lateral_pressure_ratio.",
                                          0.0, 10.0, "(]", nullable=True),
+        "avalanche": F("bool", "-", True, "Surface avalanche: flowing material at the free "
+                       "surface steeper than the angle of repose slides down the slope towards the "
+                       "channel, once per step (`continuum.momentum_avalanche`)."),
         "cfl": F("float", "-", None, "Transport Courant number of the momentum closure's step. "
                  "Default null: time.cfl.", 0.0, 0.5, "(]", nullable=True),
     },

@@ -19,8 +19,8 @@ One step t -> t + dt:
    `advection.composition_faces` (zero on inflow through the outlet or the open top: air
    carries no solids);
 3. species: `limited_species_step` with the *material* fluxes Fm = F phi_f / phi_fill (the
-   same face phi as step 2, so sum_k of the species update is the phi update times V/phi_fill;
-   no avalanche: the momentum flow moves the surface itself), the TVD face compositions limited
+   same face phi as step 2, so sum_k of the species update is the phi update times V/phi_fill),
+   the TVD face compositions limited
    so that no species volume can turn negative, plus the segregation fluxes J of `continuum.segregation` (paper eq 1) on faces between flowing cells
    holding material, with the strain rate |gamma_dot| = sqrt(2 D':D') of the momentum solver's
    own velocities (`momentum_kernels.strain_rate`, the field its viscosity law uses). The
@@ -33,6 +33,13 @@ One step t -> t + dt:
 4. compaction (`settle_species`): in flowing cells solids fall into a partly filled cell below
    at the hindered-settling rate v A phi_up (1 - phi_low / phi_fill) dt, carrying the upper
    cell's composition; air is displaced upwards. See "Why compaction" below.
+5. surface avalanche (`continuum.momentum_avalanche`, momentum.avalanche, default on): free-
+   surface material standing steeper than the angle of repose slides down the slope to the
+   repose line, with its species, into the first full cell below the neighbouring ring's air;
+   donors are all open cells but the dead zone the stagnant-zone model never discharges
+   (T_c > its end of discharge). Once per step, after the (sub-stepped) transport; stats record
+   the solids volume moved, the steps with a move and the largest slope excess left (in dz:
+   the dead zone's cell staircase and pairs the sweeps left for the next step).
 Steps 2-4 are one numba kernel (`transport_step`). The momentum step's dt comes from the
 previous step's fluxes; when the new fluxes' Courant number exceeds 1/2 (the bound under which
 the transport of phi is TVD and the species limiter is positive) the transport of that step runs
@@ -65,31 +72,33 @@ the grid full; where the flow lifts the surface (the stagnant annulus creeps, th
 bulges at the channel edge) that material would leave through the open top. `mesh.headroom_cells`
 rows of air above the domain (same dz, wall extended) keep it inside.
 
-Scene 6.1 misses and why (cases/consistency_6_1.yaml, 14 x 40 + 4 air rows, 304 s; numbers in
-results/benchmarks/flow_scene_6_1.json, diagnosis from snapshots of the earlier 220 s run):
-* Outlet solids rate after ~229 s. The bulk is incompressible; whether air or solids reach the
-  outlet is decided by the resistance of the paths into it. Late in the discharge the momentum
-  crater is steeper than the repose angle near the outlet (its apex runs ahead of the stagnant
-  model's: at 200 s the axis is empty down to ~0.13 m against the model's 0.20 m), so a
-  diluted axis column (phi/phi_max 0.1-0.4 over rows 4-8) joins the crater's air to the outlet.
-  Air in that column has mu ~ 0.1-1 Pa s; the material around the channel base flows at
-  10^2-10^3.4 Pa s (p ~ 0.3-1 kPa at low strain rate, held by gamma_reg), so the outlet draws air
-  down the axis instead of solids from the slopes. Compaction (0.2 m/s) refills the column too
-  slowly against a bulk moving down at 0.05-0.2 m/s there. The solids-controlled outlet
-  (`continuum.momentum`) keeps the material rate at Q to 1e-11 while the bottom cells hold more
-  than phi_fill / 2 (to 228.7 s, against 210 s with a fixed bulk rate); beyond, at its bound
-  s = 2, the rate is 0.66-0.84 Q. The kinematic closure avoids this by construction (avalanche
-  to the channel top); a surface avalanche for flowing cells above the repose line is the
-  candidate fix, not done here.
-* Stagnant speed in the transition band (2.2e-3 of the outlet speed at 4.5 s, 1.5-1.7e-3 at 6.25
-  and 9 s): single samples right after a ring of cells crosses T_c (the band moves with it and
-  its cells accelerate for ~0.1 s); the cell-centred speed of a band cell averages in the face it
-  shares with the flowing zone. Between those events, and outside the band always, the ratio
-  stays below 6.2e-4.
+Scene 6.1 (cases/consistency_6_1.yaml, 14 x 40 + 4 air rows, 304 s; numbers in
+results/benchmarks/flow_scene_6_1.json):
+* Outlet solids rate: Q to 2e-11 from the channel reaching the surface until 270.5 s, after the
+  stagnant-zone model's crater apex reaches the outlet plane (268.8 s of its 276.2 s end: no
+  material left above the orifice). Without the avalanche (momentum.avalanche = false) it left
+  Q at 228.7 s and fell to 0.66-0.84 Q: the momentum crater grew steeper than the repose angle
+  near the outlet (its apex ran ahead of the model's), a diluted axis column joined the crater's
+  air to the outlet, and air in that column (mu ~ 0.1-1 Pa s) is far less viscous than the
+  material around the channel base (10^2-10^3.4 Pa s), so the outlet drew air rather than
+  solids from the slopes; compaction (0.2 m/s) refilled the column too slowly. With the
+  avalanche donors restricted to flowing cells (T_c <= t) the rate held to 256.7 s: the crater
+  rim stood at twice the repose slope against whole cells still stagnant by their centroid T_c
+  (the model's boundary crossing the surface inside them); hence donors are all but the dead
+  zone. From 270.5 s the outlet rings dilute (speed-up at its bound 2) and the rate falls
+  (0.78 Q at 271 s, 0.44 Q at 276 s): the last material slides in from beside a 1.4-ring-wide
+  orifice, which the mesh resolves with one cell row. The end of discharge (rate below Q / 2)
+  is 274.7 s, -0.5% of the model's 276.2 s; the paper's 250 s is 9.9% earlier: with Table 1's
+  Q and the scene's volume the model's own end is 276.2 s (dischargeable volume 0.2707 m^3 /
+  0.98e-3 m^3/s; the paper's end corresponds to 1.08e-3 m^3/s).
+* Stagnant speed in the transition band (1.9e-3 of the outlet speed at 4.5 s): single samples
+  right after a ring of cells crosses T_c (the band moves with it and its cells accelerate for
+  ~0.1 s); the cell-centred speed of a band cell averages in the face it shares with the flowing
+  zone. Between those events, and outside the band always, the ratio stays below 5.5e-4.
 * Width at 0.47 m: the flowing region is the T_c <= t region of the stagnant-zone model, so the
   velocity-defined width follows T_c up to one cell (0.023 m of a 0.25-0.35 m width, 7-9%); the
-  largest errors (9.5% at 4.5 s, width 0.25 m) are at the steps where a ring of cells crosses
-  T_c; the mean over t <= 160 s is 3.3%.
+  largest errors (9.7% at 4.5 s, width 0.25 m) are at the steps where a ring of cells crosses
+  T_c; the mean over t <= 160 s is 2.8%.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume that stays negative after 64 transport sub-steps raises
@@ -108,6 +117,7 @@ from continuum.fill import initial_composition
 from continuum.geometry import Hopper
 from continuum.grid import build_grid
 from continuum.momentum import MomentumDivergence, MomentumSolver
+from continuum.momentum_avalanche import avalanche
 from continuum.momentum_kernels import cfl_time_step
 from continuum.segregation import segregation_fluxes
 from continuum.stress_at_rest import StressAtRest
@@ -446,6 +456,8 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
         solver = build_momentum_solver(case, grid, model)
     packing = case.fill_solids_fraction
     settling = case.params["momentum"]["settling_speed_m_s"]
+    use_avalanche = bool(case.params["momentum"]["avalanche"])
+    tan_repose = float(np.tan(case.repose_angle))
     n_z, n_r = grid.shape
     volume, open_cell = grid.volume, grid.volume > 0.0
     phi = packing * grid.fill
@@ -466,6 +478,8 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     max_residual = max_imbalance = max_mismatch = 0.0
     substep_steps = limited_faces = speedup_steps = 0
     max_speedup = 1.0
+    avalanche_moved = avalanche_excess = 0.0
+    avalanche_steps = 0
     snap_set = sorted({float(x) for x in snapshot_times})
     ticks = set(np.linspace(0.0, end_time, PROGRESS_TICKS + 1)[1:].tolist())   # always: same steps either way
     stops = sorted({x for x in snap_set if 0.0 < x < end_time} | {float(end_time)} | ticks)
@@ -480,6 +494,9 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     gamma = np.zeros(grid.shape)
     flowing = np.zeros(grid.shape, dtype=bool)
     max_step = solver.max_step
+    # avalanche donors: all but the dead zone, the cells the stagnant-zone model never discharges
+    # (T_c beyond its end of discharge: T_crater = inf there, T_sink finite but ~1e3-1e180 s)
+    movable = open_cell & (solver.critical_time <= model.discharge_end_time * (1.0 + 1e-9))
     for stop in stops:
         while t < stop * (1.0 - 1e-12):
             # step size: power-of-two ladder below the Courant and segregation bounds
@@ -508,6 +525,12 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
             phi, m, out_k, top_k, s_out, n_sub, n_lim = _transport(
                 phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
                 segregating, settling, dt, vol_max, t)
+            if use_avalanche:
+                moved, _, excess = avalanche(phi, m, volume, grid.z_faces, grid.dz, grid.dr,
+                                             movable, packing, tan_repose)
+                avalanche_moved += moved
+                avalanche_steps += moved > 0.0
+                avalanche_excess = max(avalanche_excess, excess)
             substep_steps += n_sub > 1
             limited_faces += n_lim
             speedup = solver.outlet_speedup
@@ -555,6 +578,9 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                                      if initial_solids > 0 else 0.0),
         "flow_rate_m3_s": solver.flow_rate, "outlet_speed_m_s": solver.outlet_speed,
         "settling_speed_m_s": settling, "segregation_kernels_run": bool(segregating),
+        "avalanche": use_avalanche, "avalanche_moved_m3": avalanche_moved,
+        "steps_with_avalanche": int(avalanche_steps),
+        "avalanche_slope_excess_max_dz": avalanche_excess,
         "viscosity_interval": solver.viscosity_interval,
         "viscosity_relaxation": solver.viscosity_relaxation,
     }

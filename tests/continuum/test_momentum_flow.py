@@ -1,6 +1,8 @@
 """Momentum solver on small meshes: rest with the outlet closed, outlet flux, discrete
 divergence, stagnant speed, volume balance with transport, and failure reporting."""
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -140,16 +142,11 @@ def test_flowing_region_independent_of_refinement():
     assert abs(widths[0] - widths[1]) < coarse, widths
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): with the "
-                   "solids-controlled outlet the material rate is Q to 1e-11 until 228.7 s, then the "
-                   "speed-up reaches its bound 2 (outlet cells below phi_fill / 2: air drawn down "
-                   "the axis) and the rate falls to 0.66-0.84 Q; stagnant/outlet speed 2.2e-3 at "
-                   "4.5 s in band cells (single samples when a ring of cells crosses T_c; 6e-4 "
-                   "otherwise); width error up to 9.5% at 4.5 s")
-def test_scene_6_1_full_discharge():
-    """Issue 3 item 6: cases/consistency_6_1.yaml with the momentum closure on the paper's
-    14 x 40 mesh plus 4 air rows (about 5 min on one core)."""
+@functools.lru_cache(maxsize=1)
+def scene_6_1_run():
+    """cases/consistency_6_1.yaml with the momentum closure on the paper's 14 x 40 mesh plus 4
+    air rows, to 1.1 x the stagnant-zone model's end (about 5 min on one core), run once per
+    session for the two tests below: (case, model, result, sample times, diagnostics)."""
     from continuum.case import load_case
     from continuum.momentum_closure import build_momentum_grid, simulate_momentum
     from continuum.momentum_discharge import flow_diagnostics
@@ -157,26 +154,74 @@ def test_scene_6_1_full_discharge():
     case = load_case("cases/consistency_6_1.yaml", {"physics.flow_closure": "momentum",
                                                     "mesh.headroom_cells": 4})
     grid, model = build_momentum_grid(case), build_model(case)
-    t_model = model.discharge_end_time
     samples = []
 
     def monitor(t, solver, phi, flowing):
         samples.append((t, flow_diagnostics(solver, phi, flowing, 0.47, PHI_MAX)))
 
-    res = simulate_momentum(case, grid, model, None, 1.1 * t_model, monitor=monitor,
-                            monitor_every=250)
+    res = simulate_momentum(case, grid, model, None, 1.1 * model.discharge_end_time,
+                            monitor=monitor, monitor_every=250)
+    return case, model, res, np.array([x[0] for x in samples]), [x[1] for x in samples]
+
+
+@pytest.mark.slow
+def test_scene_6_1_outlet_rate_balance_and_end():
+    """Issue 3 item 6, the parts met: volume conserved to 1e-10; outlet material rate Q within 1%
+    at every step from the channel reaching the surface until the stagnant-zone model's crater
+    apex reaches the outlet plane (268.8 s: no material left above the orifice; measured 2e-11,
+    the surface avalanche keeps the channel fed, `continuum.momentum_avalanche`); discharge end
+    within 8% of the stagnant-zone model's 276.2 s (measured 274.7 s)."""
+    from continuum.momentum_discharge import discharge_end
+    case, model, res, t, diag = scene_6_1_run()
     initial = res.initial.sum()
     lost = sum(res.stats["lost_through_top_m3"])
     assert abs(initial - res.final.sum() - res.outlet_volume.sum() - lost) / initial < 1e-10
     reach = model.channel_reaches_surface_time
+    t_apex = float(np.interp(0.0, model.apex_table[::-1], model.vacated_table[::-1])
+                   / case.flow_rate)
+    dt = np.diff(np.concatenate([[0.0], res.times]))
+    rate = res.outlet_volume.sum(axis=1) / dt
+    above = (res.times > reach) & (res.times < t_apex)
+    assert np.allclose(rate[above], Q, rtol=1e-2)
+    assert res.stats["avalanche_moved_m3"] > 0.0
+    cum = np.concatenate([[0.0], np.cumsum(res.outlet_volume.sum(axis=1))])
+    times = np.concatenate([[0.0], res.times])
+    idx = np.searchsorted(times, t)
+    sampled = np.diff(np.concatenate([[0.0], cum[idx]])) / np.diff(np.concatenate([[0.0], times[idx]]))
+    end = discharge_end(t, sampled, Q)
+    assert abs(end / model.discharge_end_time - 1.0) < 0.08
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): outlet "
+                   "rate falls below Q after 270.5 s, inside the 5 s-before-the-model's-end window "
+                   "(the model's crater apex is below the outlet plane from 268.8 s; 17% at 271 s); "
+                   "stagnant/outlet speed 1.9e-3 at 4.5 s in band cells (single samples when a ring "
+                   "of cells crosses T_c; 5.5e-4 otherwise); width error up to 9.7% at 4.5 s; end "
+                   "274.7 s is +9.9% of the paper's 250 s (the model's own end with Table 1's Q is "
+                   "276.2 s)")
+def test_scene_6_1_full_discharge():
+    """Issue 3 item 6 as written: rate to 5 s before the model's end, stagnant speed, width at
+    0.47 m for t <= 160 s, end within 8% of the paper's 250 s."""
+    case, model, res, t, diag = scene_6_1_run()
+    t_model = model.discharge_end_time
+    reach = model.channel_reaches_surface_time
     dt = np.diff(np.concatenate([[0.0], res.times]))
     rate = res.outlet_volume.sum(axis=1) / dt
     remains = (res.times > reach) & (res.times < t_model - 5.0)
-    assert np.allclose(rate[remains], Q, rtol=1e-2)
-    t = np.array([x[0] for x in samples])
-    ratio = np.array([x[1]["stagnant_ratio"] for x in samples])
-    assert ratio[t > reach + 1.0].max() < 1e-3
-    width = np.array([x[1]["width_1e-3"] for x in samples])
+    ratio = np.array([x["stagnant_ratio"] for x in diag])
+    width = np.array([x["width_1e-3"] for x in diag])
     model_w = model.level_width(0.47, t)
     cmp_ = (t <= 160) & (t > reach) & np.isfinite(width) & np.isfinite(model_w)
-    assert np.all(np.abs(width[cmp_] / model_w[cmp_] - 1) < 0.08)
+    from continuum.momentum_discharge import discharge_end
+    cum = np.concatenate([[0.0], np.cumsum(res.outlet_volume.sum(axis=1))])
+    times = np.concatenate([[0.0], res.times])
+    idx = np.searchsorted(times, t)
+    sampled = np.diff(np.concatenate([[0.0], cum[idx]])) / np.diff(np.concatenate([[0.0], times[idx]]))
+    checks = {
+        "rate": bool(np.allclose(rate[remains], Q, rtol=1e-2)),
+        "stagnant": bool(ratio[t > reach + 1.0].max() < 1e-3),
+        "width": bool(np.all(np.abs(width[cmp_] / model_w[cmp_] - 1) < 0.08)),
+        "end_vs_paper": bool(abs(discharge_end(t, sampled, Q) / 250.0 - 1.0) < 0.08),
+    }
+    assert all(checks.values()), checks

@@ -1,0 +1,222 @@
+"""Surface avalanche of the momentum closure: material at the free surface that stands steeper
+than the angle of repose slides down the slope, towards the channel (a closure of ours, after
+the paper's description of core flow, not a term of its equations).
+
+Why. The paper: in core flow "the top surface remains at the angle of repose, with material
+avalanching into the central channel", which keeps the channel "maintained filled" (its Fig 2).
+The one-fluid bulk of `continuum.momentum` has no such mechanism: the free surface moves only
+with the bulk velocity, and the channel, fastest on the axis, draws the crater's apex ahead of
+the repose line. Late in scene 6.1 the crater near the outlet grows steeper than the repose
+angle and a diluted column on the axis links the crater's air to the outlet; air (0.1-1 Pa s
+in the bulk law) is far less viscous than the material around the channel base (1e2-1e3 Pa s),
+so the outlet draws air (the outlet material rate fell to 0.66-0.84 Q after 228.7 s; with the
+avalanche it is Q to 2e-11 until 270.5 s, after the model's crater apex reaches the outlet). A granular
+surface cannot stand steeper than the repose angle: the excess slides off within a time of order
+sqrt(d / g) (ms), far below the discharge's time scales, so it is applied at once, once per step,
+after the transport (as the kinematic closure's avalanche of `continuum.transport`).
+
+Surface height of a column (ring) i: the material it holds, sum_j phi V / phi_fill (bulk volume
+at the fill packing), stacked from its lowest open cell upwards in its open cells,
+    H_i = z_face[j*] + dz (remaining / V[j*, i])
+(j* the cell where the stack ends). The slope between neighbouring rings is
+(H_{i+1} - H_i) / dr (ring centres dr apart). Where it exceeds tan(repose) by more than
+`tolerance` dz (either way), the volume x that brings the pair back to the repose slope,
+    x = phi_fill (|H_donor - H_receiver| - tan(repose) dr) / (1 / A_donor + 1 / A_receiver)
+(m^3 of solids; A = V / dz at the stack tops) moves from the higher (donor) to the lower (receiver) ring:
+* taken from the donor's top downwards, from `movable` cells only: a held cell ends the donor's
+  removable part. The closure holds the dead zone, T_c beyond the model's end of discharge
+  (`momentum_closure`): the heap the
+  stagnant-zone model leaves behind, whose surface is at the repose angle in the model and
+  steeper only by its cell staircase (a step of dz between rings is a slope dz / dr ~ 1 > tan
+  34 deg), which the avalanche would otherwise erode. Stagnant cells that will flow later
+  (t < T_c <= end) are movable at the free surface: a cohesionless free surface cannot stand
+  steeper than the repose angle whether or not the material under it flows, and the
+  stagnant-zone model's own surface never does (its crater is at the repose angle, the rest
+  flat); on the mesh, T_c at cell centroids leaves whole cells stagnant where the model's
+  boundary crosses the surface within the cell, and the momentum crater's rim against such a
+  cell stood at twice the repose slope in scene 6.1, starving the channel (outlet air at 256 s).
+  Only material above the repose line of the lower neighbour moves (x above), so the bulk of a
+  stagnant region is never touched;
+* landing in the receiver on the first full cell (phi >= phi_fill (1 - 1e-9)) below its air,
+  searched from the top: the cells above it are filled from the bottom up to phi_fill (never
+  above: 0 <= phi <= phi_fill). Material does not pass through full cells; a diluted cell
+  under full ones is compaction's business (`momentum_closure.settle_species`);
+* each donor cell gives its own composition (the species volumes m[k] in proportion), and the
+  receivers take the mix of what was removed, so every species is conserved to round-off and
+  the identity sum_k m[k] = phi V / phi_fill of `momentum_closure` is kept.
+Gauss-Seidel sweeps over the ring pairs, alternating direction, until no pair exceeds the
+tolerance or `max_sweeps` (default 4 n_r) is reached (what is left is taken up next step). With
+cut cells (cones) A is the open area of the stack's top cell; the sweeps absorb the error of that
+linearisation.
+
+API:
+    moved, sweeps, excess = avalanche(phi, m, volume, z_faces, dz, dr, movable, packing,
+                                      tan_repose, tolerance=1e-6, max_sweeps=0)
+phi (n_z, n_r) and m (n_k, n_z, n_r) in place; moved: solids volume moved (m^3); excess: largest
+slope excess left, in units of dz.
+"""
+
+import numpy as np
+from numba import njit
+
+FULL = 1.0 - 1e-9        # phi / phi_fill at and above which a cell is full
+
+
+@njit(cache=True)
+def column_height(phi, volume, z_faces, dz, packing, i):
+    """(H, A): surface height (m) of ring i's material stacked from its lowest open cell, and
+    the open area V / dz (m^2) of the cell where the stack ends (its top open cell if full)."""
+    n_z = phi.shape[0]
+    total = 0.0
+    for j in range(n_z):
+        total += phi[j, i] * volume[j, i] / packing
+    first = -1
+    last = -1
+    for j in range(n_z):
+        if volume[j, i] > 0.0:
+            if first < 0:
+                first = j
+            last = j
+    if first < 0:
+        return np.inf, 0.0
+    left = total
+    for j in range(first, n_z):
+        v = volume[j, i]
+        if v <= 0.0:
+            continue
+        if left < v or j == last:
+            return z_faces[j] + dz * left / v, v / dz
+        left -= v
+    return z_faces[last + 1], volume[last, i] / dz
+
+
+@njit(cache=True)
+def _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_limit):
+    """Move up to x (m^3 of solids) from ring `donor`'s top movable cells into ring `receiver`'s
+    landing cells (module docstring) that start below z_limit (the donor's surface height: the
+    avalanche runs down the slope, never builds above where it came from). Returns the solids
+    volume moved."""
+    n_k, n_z, n_r = m.shape
+    # room in the receiver: cells above its highest full cell, up to phi_fill
+    land = 0
+    for j in range(n_z - 1, -1, -1):
+        if volume[j, receiver] > 0.0 and phi[j, receiver] >= FULL * packing:
+            land = j + 1
+            break
+    room = 0.0
+    for j in range(land, n_z):
+        if volume[j, receiver] > 0.0 and z_faces[j] < z_limit:
+            room += max(packing - phi[j, receiver], 0.0) * volume[j, receiver]
+    # removable material of the donor: from its top down to its first held cell
+    avail = 0.0
+    for j in range(n_z - 1, -1, -1):
+        if volume[j, donor] <= 0.0 or phi[j, donor] <= 0.0:
+            continue
+        if not movable[j, donor]:
+            break
+        avail += phi[j, donor] * volume[j, donor]
+    g = min(x, room, avail)
+    if g <= 0.0:
+        return 0.0
+    taken = np.zeros(n_k)
+    left = g
+    for j in range(n_z - 1, -1, -1):
+        if left <= 0.0:
+            break
+        v = volume[j, donor]
+        if v <= 0.0 or phi[j, donor] <= 0.0:
+            continue
+        if not movable[j, donor]:
+            break
+        have = phi[j, donor] * v
+        total = 0.0
+        for k in range(n_k):
+            total += m[k, j, donor]
+        if have <= left:
+            for k in range(n_k):
+                taken[k] += m[k, j, donor]
+                m[k, j, donor] = 0.0
+            phi[j, donor] = 0.0
+            left -= have
+        else:
+            frac = left / have
+            if total > 0.0:
+                for k in range(n_k):
+                    dm = m[k, j, donor] * frac
+                    taken[k] += dm
+                    m[k, j, donor] -= dm
+            phi[j, donor] -= left / v
+            left = 0.0
+    moved = g - max(left, 0.0)
+    # land in the receiver from the bottom of its landing cells up, at the mix of `taken`
+    put = moved
+    taken_total = 0.0
+    for k in range(n_k):
+        taken_total += taken[k]
+    for j in range(land, n_z):
+        if put <= 0.0:
+            break
+        v = volume[j, receiver]
+        if v <= 0.0 or z_faces[j] >= z_limit:
+            continue
+        space = max(packing - phi[j, receiver], 0.0) * v
+        if space <= 0.0:
+            continue
+        y = min(space, put)
+        share = y / moved
+        for k in range(n_k):
+            m[k, j, receiver] += taken[k] * share
+        phi[j, receiver] = min(phi[j, receiver] + y / v, packing) if y < space else packing
+        put -= y
+    return moved
+
+
+@njit(cache=True)
+def avalanche(phi, m, volume, z_faces, dz, dr, movable, packing, tan_repose, tolerance=1e-6,
+              max_sweeps=0):
+    """Relax the free surface to the repose slope in place (module docstring).
+    Returns (solids volume moved m^3, sweeps run, largest slope excess left / dz)."""
+    n_z, n_r = phi.shape
+    if max_sweeps <= 0:
+        max_sweeps = 4 * n_r
+    H = np.empty(n_r)
+    A = np.empty(n_r)
+    for i in range(n_r):
+        H[i], A[i] = column_height(phi, volume, z_faces, dz, packing, i)
+    drop = tan_repose * dr
+    moved = 0.0
+    sweeps = 0
+    excess = 0.0
+    for s in range(max_sweeps):
+        sweeps += 1
+        changed = False
+        for n in range(n_r - 1):
+            i = n if s % 2 == 0 else n_r - 2 - n          # alternate the sweep direction
+            a, b = H[i], H[i + 1]
+            if not (np.isfinite(a) and np.isfinite(b)):
+                continue
+            if b - a > drop:
+                donor, receiver, d = i + 1, i, b - a - drop
+            elif a - b > drop:
+                donor, receiver, d = i, i + 1, a - b - drop
+            else:
+                continue
+            if d <= tolerance * dz:
+                continue
+            if A[donor] <= 0.0 or A[receiver] <= 0.0:
+                continue
+            x = packing * d / (1.0 / A[donor] + 1.0 / A[receiver])   # m^3 of solids
+            g = _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x,
+                          H[donor])
+            if g > 0.0:
+                moved += g
+                changed = True
+                H[donor], A[donor] = column_height(phi, volume, z_faces, dz, packing, donor)
+                H[receiver], A[receiver] = column_height(phi, volume, z_faces, dz, packing,
+                                                         receiver)
+        if not changed:
+            break
+    for i in range(n_r - 1):                     # largest slope excess left (stagnant donors,
+        if np.isfinite(H[i]) and np.isfinite(H[i + 1]):   # full receivers, sweeps cut short)
+            excess = max(excess, (abs(H[i + 1] - H[i]) - drop) / dz)
+    return moved, sweeps, excess

@@ -1,0 +1,163 @@
+"""Surface avalanche of the momentum closure (`continuum.momentum_avalanche`) on small meshes: a
+steep-walled crater relaxes to the repose slope, conserving solids and every species to
+round-off, bounded, with held material (the dead zone) kept and material never passing through
+full cells;
+and in a short momentum run of scene 6.2 the avalanche runs and keeps the balances."""
+
+import numpy as np
+import pytest
+
+from continuum.case import load_case
+from continuum.geometry import FillSurface, Hopper
+from continuum.grid import build_grid
+from continuum.momentum_avalanche import avalanche, column_height
+from continuum.momentum_closure import build_momentum_grid, simulate_momentum
+from continuum.run import build_model
+
+PACK = 0.66
+TAN = np.tan(np.radians(34.0))
+
+
+def cylinder(n_r=12, n_z=24):
+    hopper = Hopper(0.3, 0.6, 0.0, 0.05, 0.3)
+    return build_grid(hopper, FillSurface(0.6, 0.0, 0.3), n_r, n_z)
+
+
+def cone(n_r=12, n_z=24):
+    hopper = Hopper(0.3, 0.3, 0.3, 0.05, 0.05)
+    return build_grid(hopper, FillSurface(0.6, 0.0, 0.3), n_r, n_z)
+
+
+def crater(grid, radius=0.1, depth_z=0.15, n_k=3, seed=0):
+    """Full fill with a vertical-walled hole on the axis (r < radius, z > depth_z), random
+    species compositions."""
+    phi = PACK * (grid.volume > 0)
+    phi = phi.astype(float)
+    phi[(grid.r_centroid < radius) & (grid.z_centroid > depth_z)] = 0.0
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(size=(n_k,) + grid.shape)
+    c /= c.sum(axis=0)
+    return phi, c * (phi * grid.volume / PACK)[None]
+
+
+def heights(grid, phi):
+    return np.array([column_height(phi, grid.volume, grid.z_faces, grid.dz, PACK, i)[0]
+                     for i in range(grid.n_r)])
+
+
+def relax(grid, phi, m, movable=None, sweeps=0):
+    movable = np.ones(grid.shape, bool) if movable is None else movable
+    return avalanche(phi, m, grid.volume, grid.z_faces, grid.dz, grid.dr, movable, PACK, TAN,
+                     1e-6, sweeps)
+
+
+@pytest.mark.parametrize("make", [cylinder, cone])
+def test_steep_crater_relaxes_to_repose_conserving_and_bounded(make):
+    grid = make()
+    phi, m = crater(grid)
+    solids0, species0 = (phi * grid.volume).sum(), m.sum(axis=(1, 2))
+    drop0 = np.max(np.abs(np.diff(heights(grid, phi)))) / grid.dr
+    assert drop0 > 3 * TAN                                     # the crater wall is steep
+    moved, sweeps, excess = relax(grid, phi, m, sweeps=10000)
+    assert moved > 0.0
+    assert abs((phi * grid.volume).sum() - solids0) / solids0 < 1e-12
+    assert np.all(np.abs(m.sum(axis=(1, 2)) - species0) / species0 < 1e-12)
+    assert phi.min() >= 0.0 and phi.max() <= PACK
+    assert m.min() >= 0.0
+    # species stay tied to phi: sum_k m = phi V / phi_fill
+    assert np.abs(m.sum(axis=0) - phi * grid.volume / PACK).max() < 1e-12 * grid.volume.max()
+    # the surface is at (not above) the repose slope everywhere
+    slope = np.abs(np.diff(heights(grid, phi))) / grid.dr
+    assert slope.max() <= TAN * (1 + 1e-4)
+    assert excess < 1e-4
+
+
+def test_slope_below_repose_does_not_move():
+    grid = cylinder()
+    phi = np.zeros(grid.shape)
+    # a conical crater at 20 deg, below the 34 deg repose angle
+    surface = 0.3 + np.tan(np.radians(20.0)) * grid.r_centers
+    for i in range(grid.n_r):                          # partly filled top cell per ring
+        fill = np.clip((surface[i] - grid.z_faces[:-1]) / grid.dz, 0.0, 1.0)
+        phi[:, i] = PACK * fill
+    assert np.allclose(heights(grid, phi), surface, atol=1e-12)
+    m = (phi * grid.volume / PACK)[None].copy()
+    before = phi.copy()
+    moved, _, _ = relax(grid, phi, m)
+    assert moved == 0.0
+    assert np.array_equal(phi, before)
+
+
+def test_held_material_does_not_avalanche():
+    grid = cylinder()
+    phi, m = crater(grid)
+    before, m_before = phi.copy(), m.copy()
+    moved, _, excess = relax(grid, phi, m, movable=np.zeros(grid.shape, bool))
+    assert moved == 0.0 and np.array_equal(phi, before) and np.array_equal(m, m_before)
+    assert excess > 1.0                                  # reported: the wall stays steep
+    # movable only near the axis (r < 0.15): the outer material is held
+    movable = grid.r_centroid < 0.15
+    moved, _, _ = relax(grid, phi, m, movable=movable, sweeps=10000)
+    assert moved > 0.0
+    held = ~movable
+    assert np.all(phi[held] >= before[held])              # held cells only receive
+
+
+def test_material_lands_on_the_first_full_cell_not_below():
+    """A diluted cell under a full one is not filled through the full cell (compaction's job)."""
+    grid = cylinder()
+    phi, m = crater(grid)
+    j_hole = 3                                           # under the crater floor, on the axis
+    phi[j_hole, 0] = 0.1 * PACK
+    m[:, j_hole, 0] *= 0.1
+    relax(grid, phi, m, sweeps=10000)
+    assert phi[j_hole, 0] == pytest.approx(0.1 * PACK, rel=1e-12)
+
+
+def test_diluted_axis_column_is_refilled():
+    """The failure of scene 6.1: a diluted axis column under a crater steeper than the repose
+    angle; the avalanche fills it from the slopes, to phi_fill at the bottom of the column."""
+    grid = cylinder()
+    phi, m = crater(grid, radius=0.05, depth_z=0.0)     # axis column empty to the bottom
+    phi[:8, :2] = 0.2 * PACK                              # diluted, as over rows 4-8 in 6.1
+    m[:] = (phi * grid.volume / PACK)[None] / m.shape[0]
+    relax(grid, phi, m, sweeps=10000)
+    assert np.all(phi[:8, 0] == PACK)
+
+
+def test_closure_holds_the_dead_zone():
+    """The closure's donors: every open cell the stagnant-zone model discharges (T_c up to its
+    end of discharge), not the heap it leaves (scene 6.1: the corner below the repose line from
+    the outlet edge)."""
+    case = load_case("cases/consistency_6_1.yaml", {"mesh.headroom_cells": 4,
+                                                    "physics.flow_closure": "momentum"})
+    grid, model = build_momentum_grid(case), build_model(case)
+    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    held = (grid.volume > 0) & (tc > model.discharge_end_time * (1 + 1e-9))
+    below = grid.z_centroid < (grid.r_centroid - case.hopper.outlet_radius) * np.tan(
+        case.repose_angle)
+    assert np.array_equal(held, (grid.volume > 0) & below)
+
+
+def test_momentum_run_with_avalanche_keeps_balances():
+    """Scene 6.2 (binary, segregating) on 7 x 10 + 2 air rows, 2 s: the avalanche moves
+    material and the species and solids balances hold to round-off."""
+    from continuum.coefficients_source import scene_coefficients
+    case = load_case("cases/flat_binary_6_2.yaml", {"mesh.n_r": 7, "mesh.n_z": 10,
+                                                    "mesh.headroom_cells": 2,
+                                                    "physics.flow_closure": "momentum"})
+    grid, model = build_momentum_grid(case), build_model(case)
+    res = simulate_momentum(case, grid, model, scene_coefficients(case), 2.0)
+    st = res.stats
+    assert st["avalanche"] and st["avalanche_moved_m3"] > 0.0 and st["steps_with_avalanche"] > 0
+    initial, final = res.initial.sum(axis=(1, 2)), res.final.sum(axis=(1, 2))
+    out, lost = res.outlet_volume.sum(axis=0), np.asarray(st["lost_through_top_m3"])
+    assert np.all(np.abs(initial - final - out - lost) / initial < 1e-10)
+    assert st["species_phi_mismatch"] < 1e-12
+    assert st["solids_balance_rel_error"] < 1e-12
+    assert res.final.min() >= -1e-13 * grid.volume.max()
+    off = simulate_momentum(load_case("cases/flat_binary_6_2.yaml", {
+        "mesh.n_r": 7, "mesh.n_z": 10, "mesh.headroom_cells": 2,
+        "physics.flow_closure": "momentum", "momentum.avalanche": False}),
+        grid, model, scene_coefficients(case), 2.0)
+    assert off.stats["avalanche_moved_m3"] == 0.0 and not off.stats["avalanche"]
