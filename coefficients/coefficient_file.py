@@ -143,7 +143,11 @@ def _statement(gk, dm, ok):
         return "not compared (a value or an error is missing)"
     sigma = float(np.hypot(gk[1], dm["stderr"]))
     n = abs(gk[0] - dm["value"]) / sigma if sigma > 0 else float("inf")
-    sign = "same sign" if np.sign(gk[0]) == np.sign(dm["value"]) else "OPPOSITE SIGN"
+    tiny = 1e-15   # m2/s: below this a difference is round-off (a single species has none)
+    if abs(gk[0]) < tiny or abs(dm["value"]) < tiny:
+        sign = "a value is zero to round-off (single species or no segregation)"
+    else:
+        sign = "same sign" if np.sign(gk[0]) == np.sign(dm["value"]) else "OPPOSITE SIGN"
     return (f"{'agree' if ok else 'DISAGREE'}: Green-Kubo {gk[0]:.3g} +- {gk[1]:.2g}, direct "
             f"{dm['value']:.3g} +- {dm['stderr']:.2g} m2/s; {n:.1f} combined stderr apart; {sign}")
 
