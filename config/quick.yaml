@@ -12,5 +12,5 @@
 scenes:
   - quick_binary_dem       # cases/quick_binary_dem.yaml: coefficients from the DEM cell
 materials:
-  - lytag_binary           # the quick cells of lytag_ternary fail the DEM checks (dem/deck.py)
+  - lytag_binary           # one material: three quick cells, one coefficient file
 dem_size: quick
