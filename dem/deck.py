@@ -75,11 +75,14 @@ SIZES = {
         "variant": {"steady_strain": 5.0, "sample_strain": 40.0, "dump_strain": 0.02},
     },
     # quick: for tests of the machinery, not for coefficients (the short-time correlation is not
-    # resolved). In these narrow boxes the core rate of two 4-strain halves still differed by up
-    # to 14 % (polypropylene, lytag_ternary), so the sample is 12 strain units long. Known problem:
-    # the core rate of these small cells wanders by 10-30 % over ~10 strain units, so whether a
-    # run passes the 10 % steadiness check depends on the realisation (lytag_ternary on 2 ranks
-    # fails it; with 10 strain units of shearing instead of 3, serial lytag_binary failed it).
+    # resolved). In these narrow boxes (3-5 d_max wide) the core rate wanders: at 20 1/s by
+    # 10-30 % over ~10 strain units; at the current 30-40 1/s by ~10 %. With 3 strain units of
+    # shearing and a 12-strain sample the serial lytag_binary cell (bumpy walls) failed the 10 %
+    # steadiness check (47.9 then 42.5 1/s) and the glass_beads fines' Green-Kubo integral did
+    # not plateau (lags to 0.75 strain units), so the quick plain cell shears 5 and samples 16.
+    # Known problem: whether a quick run passes the 10 % check still depends on the realisation;
+    # on 2 ranks (a different realisation) polypropylene (39.1 / 34.5 1/s) and lytag_binary
+    # (44.0 / 38.7 1/s) fail it (results/benchmarks/dem.csv); the serial runs the tests use pass.
     "quick": {
         "shear": {"steady_strain": 5.0, "sample_strain": 16.0, "dump_strain": 0.01},
         "variant": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.02},
