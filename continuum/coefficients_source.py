@@ -19,6 +19,7 @@ import numpy as np
 
 from continuum.case import CaseError
 
+DIAMETER_TOLERANCE = 0.01    # relative: scene and DEM material must name the same grains
 KEYS = {"diffusion": "diffusion_m2_s", "shear_segregation": "shear_segregation_m2_s",
         "percolation": "percolation_m2_s"}
 
@@ -52,6 +53,14 @@ def _from_file(case, path, scaled):
         raise CaseError(f"{case.source}: the coefficient file {path} is marked unusable "
                         f"({'; '.join(data.get('warnings', [])) or 'no plateau reached'}); rerun the "
                         f"DEM stage longer or choose physics.coefficients: paper")
+    # a material swapped under a scene: coefficients measured on other grains do not apply
+    for sp, d_case in zip(case.species, case.params["mixture"]["diameters_m"]):
+        d_file = data["species"].get(sp, {}).get("diameter_m")
+        if d_file is not None and abs(d_file - d_case) > DIAMETER_TOLERANCE * d_case:
+            raise CaseError(f"{case.source}: mixture.diameters_m gives {sp} = {d_case!r} m but the "
+                            f"coefficient file {path} was measured with {d_file!r} m; the scene's "
+                            f"mixture must match material {case.params['material']!r} (within "
+                            f"{DIAMETER_TOLERANCE:.0%})")
     values = {}
     for name, key in KEYS.items():
         field = f"{name}_scaled" if scaled else key

@@ -12,9 +12,14 @@ SCENES = list(config["scenes"])
 
 for _scene in SCENES:
     try:
-        _load_case(f"cases/{_scene}.yaml")
+        _case = _load_case(f"cases/{_scene}.yaml")
     except _CaseError as _err:
         raise WorkflowError(str(_err))
+    # results/continuum/<scene>/ is named after the file; a copied scene that kept the old name
+    # would label its results as another scene's
+    if _case.name != _scene:
+        raise WorkflowError(f"cases/{_scene}.yaml: name = {_case.name!r} is not allowed: it must "
+                            f"equal the file name, {_scene!r}")
 
 
 def scene_coefficient_input(wildcards):

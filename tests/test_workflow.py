@@ -211,6 +211,19 @@ def test_bad_scene_fails_at_parse_time_naming_the_field(tmp_path):
     assert not (work / "results").exists()
 
 
+def test_copied_scene_keeping_the_old_name_fails_at_parse_time(tmp_path):
+    work = copy_workflow(tmp_path / "workflow")
+    text = (work / "cases/flat_binary_6_2.yaml").read_text()
+    (work / "cases/my_scene.yaml").write_text(text)        # copied, name: still flat_binary_6_2
+    proc = snakemake(work, "continuum", "--profile", "profiles/local",
+                     "--config", "scenes=[my_scene]", check=False)
+    assert proc.returncode != 0
+    message = proc.stdout + proc.stderr
+    assert "cases/my_scene.yaml" in message and "name = 'flat_binary_6_2'" in message
+    assert "'my_scene'" in message
+    assert not (work / "results").exists()
+
+
 def report_data(html):
     """The `results` and `categories` tables that Snakemake's HTML report embeds."""
     decoder = json.JSONDecoder()

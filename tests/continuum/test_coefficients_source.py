@@ -53,3 +53,19 @@ def test_unusable_or_incomplete_files_are_refused(tmp_path):
         scene_coefficients(case, coefficient_file(tmp_path, fine_value=None))
     with pytest.raises(CaseError, match="does not exist"):
         scene_coefficients(case, tmp_path / "missing.json")
+
+
+def test_file_measured_on_other_grains_is_refused(tmp_path):
+    path = coefficient_file(tmp_path)
+    data = json.loads(path.read_text())
+    data["species"]["coarse"]["diameter_m"] = 0.0052      # the scene's coarse: accepted
+    data["species"]["fine"]["diameter_m"] = 0.0026
+    path.write_text(json.dumps(data))
+    case = load_case(scene_path("flat_binary_6_2"), {"physics.coefficients": "file"})
+    scene_coefficients(case, path)
+    data["species"]["fine"]["diameter_m"] = 0.002         # another material's fines
+    path.write_text(json.dumps(data))
+    with pytest.raises(CaseError) as err:
+        scene_coefficients(case, path)
+    msg = str(err.value)
+    assert "mixture.diameters_m" in msg and "fine = 0.0026" in msg and "0.002 m" in msg and "1%" in msg
