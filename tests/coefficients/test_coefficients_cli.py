@@ -14,11 +14,9 @@ import pytest
 import coefficients.__main__ as cli
 from coefficients import analysis, figures, run
 from coefficients.run import compute_coefficients
-from coefficients.synthetic import ornstein_uhlenbeck_cell
-from dem.trajectory import write_trajectory
 from tests.conftest import REPO
 
-from .conftest import BINARY
+from .conftest import write_synthetic_cells
 
 STAGES = ["read shear cell", "Green-Kubo: s0", "Green-Kubo: s1", "read shear-gradient cell",
           "direct shear segregation", "read gravity cell", "direct percolation", "cost curve",
@@ -34,15 +32,7 @@ def test_command_line_help_names_the_arguments():
 
 @pytest.fixture(scope="module")
 def cells(tmp_path_factory, binary_shear_cell):
-    d = tmp_path_factory.mktemp("cli")
-    write_trajectory(d / "shear.h5", binary_shear_cell)
-    write_trajectory(d / "grad.h5", ornstein_uhlenbeck_cell(
-        **BINARY, log_shear_gradient=10.0, drift=[[0, 0, 4e-3], [0, 0, 0]],
-        cell_kind="shear_gradient", seed=31))
-    write_trajectory(d / "grav.h5", ornstein_uhlenbeck_cell(
-        **BINARY, gravity=(0, 0, -9.80665), drift=[[0, 0, 0], [0, 0, -3e-3]],
-        cell_kind="gravity", seed=32))
-    return d
+    return write_synthetic_cells(tmp_path_factory.mktemp("cli"), binary_shear_cell)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from coefficients.run import compute_coefficients
 from coefficients.synthetic import ornstein_uhlenbeck_cell
 from dem.trajectory import write_trajectory
 
-from .conftest import BINARY, true_diffusion
+from .conftest import BINARY, true_diffusion, write_synthetic_cells
 
 SPECIES_KEYS = {"diameter_m", "diffusion_m2_s", "diffusion_scaled", "diffusion_tensor_m2_s",
                 "shear_segregation_m2_s", "shear_segregation_scaled", "percolation_m2_s",
@@ -19,15 +19,7 @@ SPECIES_KEYS = {"diameter_m", "diffusion_m2_s", "diffusion_scaled", "diffusion_t
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, binary_shear_cell):
-    d = tmp_path_factory.mktemp("coef")
-    write_trajectory(d / "shear.h5", binary_shear_cell)
-    write_trajectory(d / "grad.h5", ornstein_uhlenbeck_cell(
-        **BINARY, log_shear_gradient=10.0, drift=[[0, 0, 4e-3], [0, 0, 0]],
-        cell_kind="shear_gradient", seed=31))
-    write_trajectory(d / "grav.h5", ornstein_uhlenbeck_cell(
-        **BINARY, gravity=(0, 0, -9.80665), drift=[[0, 0, 0], [0, 0, -3e-3]],
-        cell_kind="gravity", seed=32))
-    return d
+    return write_synthetic_cells(tmp_path_factory.mktemp("coef"), binary_shear_cell)
 
 
 def test_document_layout_values_and_figures(files):
