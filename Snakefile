@@ -3,7 +3,8 @@
 #
 #   snakemake --cores 2 all          everything, end to end (DEM -> coefficients -> continuum -> figures)
 #   snakemake --cores 2 continuum    continuum stage and its figures only
-#   snakemake --config dem_size=quick ...   the quick DEM cells used by the tests
+#   snakemake --cores 1 all --configfile config/quick.yaml   the whole chain in about a minute
+#                                    (quick DEM cells, one material; run it in a scratch clone)
 
 import sys
 
