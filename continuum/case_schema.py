@@ -154,9 +154,14 @@ SCHEMA = {
                                          "slice balance in the stress state at rest (the initial "
                                          "pressure). Default null: physics.lateral_pressure_ratio.",
                                          0.0, 10.0, "(]", nullable=True),
-        "avalanche": F("bool", "-", True, "Surface avalanche: flowing material at the free "
-                       "surface steeper than the angle of repose slides down the slope towards the "
-                       "channel, once per step (`continuum.momentum_avalanche`)."),
+        "relax_onset": F("bool", "-", True, "A cell that starts flowing (crosses T_c) relaxes "
+                         "its viscosity geometrically from its stagnant value to the Drucker-Prager "
+                         "value (weight viscosity_relaxation per update) instead of jumping to it "
+                         "(`continuum.momentum`, lagged coefficients)."),
+        "avalanche": F("bool", "-", True, "Surface avalanche: material at the free surface "
+                       "steeper than the angle of repose (all but the dead zone the stagnant-zone "
+                       "model never discharges) slides down the slope towards the channel, once "
+                       "per step (`continuum.momentum_avalanche`)."),
         "cfl": F("float", "-", None, "Transport Courant number of the momentum closure's step. "
                  "Default null: time.cfl.", 0.0, 0.5, "(]", nullable=True),
     },

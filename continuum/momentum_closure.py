@@ -173,7 +173,8 @@ def build_momentum_solver(case, grid, model):
                           cfl=cfl, viscosity_interval=mo["viscosity_interval"],
                           viscosity_relaxation=mo["viscosity_relaxation"],
                           initial_pressure=rest.mean_stress_on(grid),
-                          outlet_packing=case.fill_solids_fraction)
+                          outlet_packing=case.fill_solids_fraction,
+                          relax_onset=mo["relax_onset"])
 
 
 # -- kernels --------------------------------------------------------------------------------------

@@ -142,6 +142,30 @@ def test_flowing_region_independent_of_refinement():
     assert abs(widths[0] - widths[1]) < coarse, widths
 
 
+def test_relax_onset_softens_a_newly_flowing_cell_geometrically():
+    """A cell crossing T_c: with relax_onset its viscosity at the refactorisation is
+    mu_prev^(1-w) mu_DP^w (w = viscosity_relaxation), between its stagnant value and the
+    Drucker-Prager value the solver without relax_onset jumps to."""
+    grid, model, _, phi = scene_6_1()
+    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    cand = np.sort(tc[np.isfinite(tc) & (tc > 0.05) & (grid.volume > 0)])
+    t1 = float(cand[0]) - 5e-4                        # a cell crosses T_c in (t1, t1 + dt]
+    crossing = (tc > t1) & (tc <= t1 + 1e-3) & (grid.volume > 0)
+    assert crossing.any()
+    solvers = [MomentumSolver(grid, RHO_S, ViscosityParams(REPOSE, PHI_MAX), tc, Q,
+                              relax_onset=flag) for flag in (False, True)]
+    for s in solvers:
+        s.step(phi, t1 - 1e-3, 1e-3)                  # same state in both
+    prev = solvers[1].mu_gran.copy()
+    assert np.array_equal(prev, solvers[0].mu_gran)
+    for s in solvers:
+        s.step(phi, t1, 1e-3)
+    jump, relaxed = solvers[0].mu_gran[crossing], solvers[1].mu_gran[crossing]
+    w = solvers[1].viscosity_relaxation
+    assert np.allclose(relaxed, prev[crossing] ** (1 - w) * jump ** w, rtol=1e-10)
+    assert np.all(relaxed > jump) and np.all(relaxed < prev[crossing])
+
+
 @functools.lru_cache(maxsize=1)
 def scene_6_1_run():
     """cases/consistency_6_1.yaml with the momentum closure on the paper's 14 x 40 mesh plus 4
