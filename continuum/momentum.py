@@ -29,7 +29,9 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
   reverse Cuthill-McKee ordering of the fixed sparsity pattern (half-bandwidth 41 on scene
   6.1's 14 x 42 mesh; measured 3x faster to factorise and 5x faster to solve than SuperLU,
   whose COLAMD ordering fills the factors to ~54 entries per row); `linear_solver="splu"`
-  keeps scipy.sparse.linalg.splu. This is the converged limit of the paper's SIMPLE
+  keeps scipy.sparse.linalg.splu, and the default "auto" takes the band LU while its storage
+  stays below BANDED_MAX_BYTES and SuperLU above (6.1 at 2x: 5x faster than the band).
+  This is the converged limit of the paper's SIMPLE
   iterations; a fractional-step projection would add a splitting velocity dt grad(p')/rho that
   no viscosity damps, enough to move stagnant material at mu_max. The fluxes it returns are
   discretely divergence-free to round-off.
@@ -112,6 +114,11 @@ from continuum.viscosity import pseudo_viscosity
 
 LINEAR_RESIDUAL_LIMIT = 1e-8     # relative residual of the coupled solve
 DIVERGENCE_LIMIT = 1e-10         # |net cell flux| dt / V: spurious fill change per step
+# linear_solver="auto": the band LU while its band storage stays below this size, SuperLU above.
+# Measured on this machine (2-core Xeon), 50 steps: band 2x faster than SuperLU on the paper
+# meshes of 6.1 (1804 unknowns, 2.6 MB of band) and 6.3 (3313, 4.6 MB) and on 6.2 at 2x (3984,
+# 8.0 MB), 5x slower on 6.1 at 2x (7304 unknowns, 14.6 MB): dgbtrf leaves the cache.
+BANDED_MAX_BYTES = 1.0e7
 
 
 class MomentumDivergence(RuntimeError):
@@ -152,7 +159,7 @@ class MomentumSolver:
     def __init__(self, grid, solid_density, viscosity, critical_time, flow_rate,
                  air_density=1.2, gravity=GRAVITY, max_step=1e-3, cfl=0.5,
                  viscosity_interval=20, viscosity_relaxation=0.3, initial_pressure=None,
-                 linear_solver="banded", outlet_control="solids", outlet_packing=None,
+                 linear_solver="auto", outlet_control="solids", outlet_packing=None,
                  max_outlet_speedup=2.0, relax_onset=False):
         self.grid = grid
         self.rho_s = float(solid_density)
@@ -164,8 +171,8 @@ class MomentumSolver:
         self.cfl = float(cfl)
         self.viscosity_interval = int(viscosity_interval)
         self.viscosity_relaxation = float(viscosity_relaxation)
-        if linear_solver not in ("banded", "splu"):
-            raise ValueError(f"linear_solver {linear_solver!r}: expected 'banded' or 'splu'")
+        if linear_solver not in ("auto", "banded", "splu"):
+            raise ValueError(f"linear_solver {linear_solver!r}: expected 'auto', 'banded' or 'splu'")
         self.linear_solver = linear_solver
         if outlet_control not in ("solids", "bulk"):
             raise ValueError(f"outlet_control {outlet_control!r}: expected 'solids' or 'bulk'")
@@ -237,7 +244,7 @@ class MomentumSolver:
             g.r_faces, self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id, self.uz_id,
             self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z,
             np.zeros_like(self._flux_q), np.zeros_like(self._speed_q))   # outlet: `step`
-        if self.linear_solver == "banded":
+        if self.linear_solver in ("auto", "banded"):
             self._factor_banded(rows, cols, vals)
         else:
             self._factor_splu(rows, cols, vals)
@@ -262,6 +269,11 @@ class MomentumSolver:
             inv[perm] = np.arange(n)
             self._perm, self._kl, self._ku, self._band_index = mk.band_layout(
                 rows, cols, inv.astype(np.int64))
+            if (self.linear_solver == "auto"
+                    and 8 * (2 * self._kl + self._ku + 1) * n > BANDED_MAX_BYTES):
+                self.linear_solver = "splu"
+                self._factor_splu(rows, cols, vals)
+                return
             self._band = np.zeros((2 * self._kl + self._ku + 1, n), order="F")
         scale, svals = mk.equilibrate(rows, cols, vals, self.n_velocity, self.n_unknowns)
         self._scale = scale
@@ -274,7 +286,7 @@ class MomentumSolver:
 
     def _solve(self, b):
         """y with (S A S) y = b, and the relative residual of the scaled system."""
-        if self.linear_solver == "banded":
+        if self.linear_solver in ("auto", "banded"):
             pb = b[self._perm]
             z, info = dgbtrs(self._lub, self._kl, self._ku, pb, self._piv)
             y = np.empty_like(b)
