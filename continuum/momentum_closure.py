@@ -91,14 +91,19 @@ results/benchmarks/flow_scene_6_1.json):
   is 274.7 s, -0.5% of the model's 276.2 s; the paper's 250 s is 9.9% earlier: with Table 1's
   Q and the scene's volume the model's own end is 276.2 s (dischargeable volume 0.2707 m^3 /
   0.98e-3 m^3/s; the paper's end corresponds to 1.08e-3 m^3/s).
-* Stagnant speed in the transition band (1.9e-3 of the outlet speed at 4.5 s): single samples
-  right after a ring of cells crosses T_c (the band moves with it and its cells accelerate for
-  ~0.1 s); the cell-centred speed of a band cell averages in the face it shares with the flowing
-  zone. Between those events, and outside the band always, the ratio stays below 5.5e-4.
-* Width at 0.47 m: the flowing region is the T_c <= t region of the stagnant-zone model, so the
-  velocity-defined width follows T_c up to one cell (0.023 m of a 0.25-0.35 m width, 7-9%); the
-  largest errors (9.7% at 4.5 s, width 0.25 m) are at the steps where a ring of cells crosses
-  T_c; the mean over t <= 160 s is 2.8%.
+* Stagnant speed: 9.5e-4 of the outlet speed at most, sampled every 250 steps as the benchmark
+  does (max at 6.25 s); sampled every 25 steps (flow_scene_6_1_fine25.json) 1.13e-3 at 4.6 s:
+  6 of 12001 samples above 1e-3, at 4.55-4.63 s and 6.27-6.30 s, all in band cells right after
+  a ring of cells crosses T_c (the band moves with it and its cells accelerate for ~0.1 s; the
+  cell-centred speed of a band cell averages in the face it shares with the flowing zone);
+  outside the band always, and after 20 s everywhere, below 6.5e-4. relax_onset (`momentum`)
+  halved those peaks (1.87e-3 without it).
+* Width at 0.47 m: max error 9.3% (at 4.5 s, width 0.26 m), mean 2.8% for t <= 160 s. The
+  flowing region is the T_c <= t region of the stagnant-zone model at cell centroids, whose own
+  width on this mesh is off by up to 9.0% (`width_tc_mask_rel_error_max_t_le_160`): a ring of
+  cells switches when the model's boundary passes its centroid, half a cell (0.012 m) inside its
+  outer face, and the velocity-defined width then follows the cell faces. The miss is this
+  whole-cell sampling of T_c (half a cell of a 0.26 m width), not the solver.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume that stays negative after 64 transport sub-steps raises

@@ -220,10 +220,10 @@ def test_scene_6_1_outlet_rate_balance_and_end():
 @pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): outlet "
                    "rate falls below Q after 270.5 s, inside the 5 s-before-the-model's-end window "
                    "(the model's crater apex is below the outlet plane from 268.8 s; 17% at 271 s); "
-                   "stagnant/outlet speed 1.9e-3 at 4.5 s in band cells (single samples when a ring "
-                   "of cells crosses T_c; 5.5e-4 otherwise); width error up to 9.7% at 4.5 s; end "
-                   "274.7 s is +9.9% of the paper's 250 s (the model's own end with Table 1's Q is "
-                   "276.2 s)")
+                   "width error up to 9.3% at 4.5 s (the T_c mask itself: 9.0%); end 274.7 s is "
+                   "+9.9% of the paper's 250 s (the model's own end with Table 1's Q is 276.2 s). "
+                   "Stagnant/outlet speed passes at this sampling (9.5e-4) but not at 25-step "
+                   "sampling (1.13e-3 at 4.6 s, band cells)")
 def test_scene_6_1_full_discharge():
     """Issue 3 item 6 as written: rate to 5 s before the model's end, stagnant speed, width at
     0.47 m for t <= 160 s, end within 8% of the paper's 250 s."""
