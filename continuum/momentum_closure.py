@@ -38,7 +38,9 @@ One step t -> t + dt:
    repose line, with its species, into the first full cell below the neighbouring ring's air;
    donors are all open cells but the dead zone the stagnant-zone model never discharges
    (T_c > its end of discharge). Once per step, after the (sub-stepped) transport; stats record
-   the solids volume moved, the steps with a move and the largest slope excess left (in dz:
+   the solids volume moved (summed over ring-to-ring transfers, so material that slides across
+   n rings counts n times: 0.41 m^3 in scene 6.1, 2.3 times the solids discharged), the steps
+   with a move and the largest slope excess left (in dz:
    the dead zone's cell staircase and pairs the sweeps left for the next step).
 Steps 2-4 are one numba kernel (`transport_step`). The momentum step's dt comes from the
 previous step's fluxes; when the new fluxes' Courant number exceeds 1/2 (the bound under which
