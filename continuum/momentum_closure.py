@@ -128,7 +128,7 @@ from continuum.momentum_avalanche import avalanche
 from continuum.momentum_kernels import cfl_time_step
 from continuum.segregation import segregation_fluxes
 from continuum.stress_at_rest import StressAtRest
-from continuum.viscosity import ViscosityParams
+from continuum.viscosity import ViscosityParams, critical_time_field
 
 DEFAULT_MAX_STEP = 1e-3          # s, the paper's largest step
 POSITIVITY_TOLERANCE = 1e-13     # relative to the largest cell volume: round-off
@@ -171,7 +171,7 @@ def build_momentum_solver(case, grid, model):
                               wall_friction=ph["wall_friction_coefficient"],
                               gravity=case.params["discharge"]["gravity_m_s2"],
                               cone_K=mo["cone_lateral_pressure_ratio"])
-    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    tc = critical_time_field(model, grid)
     max_step = tp["max_step_s"] if tp["max_step_s"] is not None else DEFAULT_MAX_STEP
     cfl = mo["cfl"] if mo["cfl"] is not None else min(tp["cfl"], 0.5)
     return MomentumSolver(grid, rho_s, viscosity_params(case), tc, case.flow_rate,

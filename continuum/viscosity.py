@@ -138,3 +138,9 @@ def pseudo_viscosity(params, critical_time, t, phi, volume, p, gamma_dot):
                               flowing)
     bulk_viscosity(phi, mu_gran, params.mu_air, mu_b)
     return mu_gran, mu_b, flowing.astype(bool), mean
+
+
+def critical_time_field(model, grid):
+    """T_c (s) of the stagnant-zone `model` that the momentum solver's pseudo-viscosity reads:
+    at the cell centroids, (n_z, n_r), inf where the model never sets the material flowing."""
+    return model.critical_time(grid.r_centroid, grid.z_centroid)
