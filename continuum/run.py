@@ -181,7 +181,6 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
         "lost_through_top_mass_kg": float(lost.sum() * rho),
         "solver_steps": run.stats["steps"],
         "solver_step_limited_by": run.stats["step_limited_by"],
-        "transport_wall_time_s": run.stats["wall_time_s"],
         "coefficients": {"mode": coefficients.provenance["mode"],
                          "provenance": coefficients.provenance,
                          "diffusion": coefficients.diffusion.tolist(),
@@ -193,7 +192,8 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
 
 def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_file=None,
               progress=None):
-    """Run a scene end to end and write its results. Returns the summary dict."""
+    """Run a scene end to end and write its results. Returns the summary dict (what
+    summary.json holds) with the wall times (s) added."""
     start = time.perf_counter()
     case = load_case(case_path, overrides)
     coefficients = scene_coefficients(case, coefficient_file) if needs_transport(case) else None
@@ -208,10 +208,15 @@ def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_
         groups.update(g2)
         summary.update(s2)
     summary = {"scene": case.name, **summary, "mesh_n_r": n_r, "mesh_n_z": n_z,
-               "flow_closure": case.params["physics"]["flow_closure"],
-               "wall_time_s": time.perf_counter() - start}
+               "flow_closure": case.params["physics"]["flow_closure"]}
+    # Wall times go to the HDF5 file and the closing lines, not to summary.json: the summary is
+    # kept in git, and the same input must give the same file.
+    timing = {"wall_time_s": time.perf_counter() - start}
+    if "solver" in groups:
+        timing["transport_wall_time_s"] = json.loads(groups["solver"]["statistics_json"])["wall_time_s"]
+    groups["timing"] = {"timing_json": json.dumps(timing)}
     write_result(out_h5, case, groups)
     write_xdmf(out_h5)
     summary_json = summary_json or Path(out_h5).with_name("summary.json")
     write_summary(summary_json, summary)
-    return summary
+    return {**summary, **timing}

@@ -34,6 +34,14 @@ def test_run_writes_complete_self_describing_results(tmp_path):
         assert len(f["snapshots"]) == 10
         assert json.loads(f["solver"].attrs["statistics_json"])["steps"] > 0
         assert json.loads(f["coefficients"].attrs["provenance_json"])["mode"] == "paper"
+        assert json.loads(f["timing"].attrs["timing_json"])["wall_time_s"] > 0
+    # same input, same summary file: it is kept in git, so it holds no wall times
+    again = tmp_path / "again"
+    proc = subprocess.run([sys.executable, "-m", "continuum", "run", str(scene_path("flat_binary_6_2")),
+                           "--out", str(again / "flat_binary_6_2.h5"), "--quiet"], cwd=REPO,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert (again / "summary.json").read_bytes() == (tmp_path / "summary.json").read_bytes()
 
 
 def test_momentum_closure_runs_through_the_same_pipeline(tmp_path):
