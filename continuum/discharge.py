@@ -19,9 +19,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from continuum.discharge_kernel import LIMITS, advance
+from continuum.discharge_kernel import LIMITS, advance, crater_apex, kinematic_state
 from continuum.fill import initial_composition
-from continuum.kinematic import SMALL_CELL, build_material_tables, material_at, virtual_sink_depth
+from continuum.kinematic import (SMALL_CELL, build_material_tables, channel_fluxes,
+                                 face_critical_times, face_openings, material_at, virtual_sink_depth)
 
 APEX_MOVE_PER_STEP = 0.25   # cells
 PROGRESS_TICKS = 50
@@ -61,6 +62,7 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
     max_step = tp["max_step_s"] if tp["max_step_s"] is not None else np.inf
     tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
     tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    tc_face = face_critical_times(model, grid)
     ring_volume = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
     channel_cell = grid.volume >= SMALL_CELL * ring_volume[None, :]
     d = np.asarray(case.params["mixture"]["diameters_m"], float)
@@ -88,7 +90,7 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
     for stop in stops:
         while True:
             (m, M, t, dt, n_rec, status, F_r, F_z, gamma, flowing) = advance(
-                m, M, t, dt, stop, tables.full, tables.apex_lo, tables.apex_hi, tables.table, tc, channel_cell,
+                m, M, t, dt, stop, tables.full, tables.apex_lo, tables.apex_hi, tables.table, tc, tc_face, channel_cell,
                 grid.volume, grid.area_r, grid.area_z, grid.outlet_area, grid.r_faces, grid.z_faces,
                 grid.r_centers, grid.dr, grid.dz, case.B,
                 virtual_sink_depth(case.hopper.outlet_radius, case.B), case.flow_rate, model.end_vacated,
@@ -119,3 +121,33 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
              "median_step_s": float(np.median(steps)) if n_rec else 0.0,
              "cfl": tp["cfl"], "segregation_kernels_run": bool(segregating)}
     return DischargeResult(times, outlet, initial, m, snaps, stats)
+
+
+def kinematic_step_fields(case, grid, model, t, dt):
+    """The kinematic closure's fields of one step t -> t + dt (s), as `advance` builds them, for
+    tests and kernel profiles: dict of M, M_new (m^3 per cell), loss (m^3/s), flowing, opening,
+    F_r, F_z (m^3/s), target (avalanche row), weights, rows (rows the species step updates) and
+    channel_cell."""
+    tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
+    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+    ring_volume = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
+    channel_cell = grid.volume >= SMALL_CELL * ring_volume[None, :]
+
+    def material(time_s):
+        apex = crater_apex(time_s, case.flow_rate, model.end_vacated, model.vacated_table,
+                           model.apex_table)
+        return material_at(apex, tables.full, tables.apex_lo, tables.apex_hi, tables.table)
+
+    M, M_new = material(t), material(t + dt)
+    loss, flowing = np.empty(grid.shape), np.empty(grid.shape, dtype=bool)
+    opening = np.zeros((grid.n_z + 1, grid.n_r))
+    S_total, rows, target, weights = kinematic_state(M, M_new, dt, t + dt, tc, channel_cell,
+                                                     grid.outlet_area, tables.full, grid.volume,
+                                                     loss, flowing)
+    face_openings(face_critical_times(model, grid), t + dt, M_new, channel_cell, opening)
+    F_r, F_z = channel_fluxes(S_total, target, weights, opening, grid.r_faces, grid.z_faces,
+                              grid.outlet_area, case.B,
+                              virtual_sink_depth(case.hopper.outlet_radius, case.B))
+    return {"M": M, "M_new": M_new, "loss": loss, "flowing": flowing, "opening": opening,
+            "F_r": F_r, "F_z": F_z, "target": target, "weights": weights, "rows": rows,
+            "channel_cell": channel_cell, "S_total": S_total}

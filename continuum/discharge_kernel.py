@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from continuum.advection import outflow_rate
-from continuum.kinematic import channel_fluxes, channel_top, material_at, source_weights
+from continuum.kinematic import channel_fluxes, channel_top, face_openings, material_at, source_weights
 from continuum.segregation import GAMMA_DOT_FLOOR, segregation_fluxes_into, strain_rate
 from continuum.transport import compositions_into, species_step_into
 
@@ -78,7 +78,7 @@ def kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area, full, vo
 
 @njit(cache=True)
 def advance(m, M, t, dt, t_stop,
-            full, apex_lo, apex_hi, table, tc, channel_cell, volume, area_r, area_z, outlet_area,
+            full, apex_lo, apex_hi, table, tc, tc_face, channel_cell, volume, area_r, area_z, outlet_area,
             r_faces, z_faces, r_centers, dr, dz, B, z_virtual,
             flow_rate, end_vacated, vacated_table, apex_table,
             D, S, P, d, scaled, segregating, cfl, max_step, dt_apex, positivity_tol,
@@ -108,6 +108,7 @@ def advance(m, M, t, dt, t_stop,
     arrivals = np.zeros(n_k)
     F_r = np.zeros((n_z, n_r + 1))
     F_z = np.zeros((n_z + 1, n_r))
+    opening = np.zeros((n_z + 1, n_r))
     vol_max = volume.max()
     min_material = SEGREGATION_MIN_MATERIAL * vol_max
     h = min(dr, dz)
@@ -138,7 +139,8 @@ def advance(m, M, t, dt, t_stop,
                                 full, apex_lo, apex_hi, table)
             S_total, rows, target, weights = kinematic_state(M, M_new, dt, t_new, tc, channel_cell,
                                                              outlet_area, full, volume, loss, flowing)
-            F_r, F_z = channel_fluxes(S_total, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_virtual)
+            face_openings(tc_face, t_new, M_new, channel_cell, opening)
+            F_r, F_z = channel_fluxes(S_total, target, weights, opening, r_faces, z_faces, outlet_area, B, z_virtual)
             out = outflow_rate(F_r, F_z)
             courant = 0.0
             for j in range(n_z):

@@ -19,10 +19,14 @@ step, a volume flux field on the grid that moves exactly the material the model 
    When no such cell is left (the crater has reached the outlet), it leaves through the outlet.
 
 3. Channel. From there to the outlet the flow is the kinematic point-sink field restricted to the
-   flowing zone (cells with t >= T_c): through each horizontal face z_j the whole flow S passes
-   downward, shared among the flowing rings (contiguous from the axis) in proportion to the
-   point-sink profile, exp(-r_i^2/4Bz') - exp(-r_{i+1}^2/4Bz'), which in an unbounded bed is
-   exactly the Nedderman-Tuzun solution u_r = -B du_z/dr. The sink is virtual, a height
+   flowing zone (t >= T_c): through each horizontal face z_j the whole flow S passes downward,
+   shared in proportion to the point-sink profile, exp(-r_i^2/4Bz') - exp(-r_{i+1}^2/4Bz'),
+   which in an unbounded bed is exactly the Nedderman-Tuzun solution u_r = -B du_z/dr, among the
+   rings that are open on that face from the axis out. The flowing boundary is found on the face
+   itself, from T_c sampled across each ring (`face_openings`): the ring it crosses carries the
+   profile over its open part [r_i, r_b] only, so the boundary moves continuously through the
+   ring instead of switching a whole cell when its centroid's T_c is reached (which released a
+   stagnant cell's fill in one burst). The sink is virtual, a height
    z_v = r_out^2 / (4B) below the outlet plane (z' = z + z_v), so that the profile is as wide as
    the orifice where it meets it instead of collapsing onto the axis: a point sink would send the
    whole flow through the axis cell of the bottom row, at several times the outlet speed, which is
@@ -48,6 +52,7 @@ from continuum.geometry import fill_outer_radius, quadrature_nodes
 SMALL_CELL = 0.25           # cut cells below this fraction of a full cell stay out of the channel
 CUT_SAMPLES = 33            # samples of M_cell(z_a) across the apex range that cuts a cell
 QUADRATURE_PER_CELL = 48    # Gauss intervals per cell height for those samples
+FACE_SAMPLES = 16           # radial intervals per ring at which T_c is sampled on each face
 
 
 def virtual_sink_depth(outlet_radius, B):
@@ -144,13 +149,65 @@ def source_weights(target, flowing, volume):
     return w / total
 
 
+def face_critical_times(model, grid, samples=FACE_SAMPLES):
+    """T_c (s) of the stagnant-zone `model` on every horizontal face, at `samples` + 1 radii
+    evenly spaced across each ring from its inner to its outer radius: (n_z + 1, n_r, samples + 1).
+    Row 0 (the outlet plane) and row n_z (the top) are included for indexing; the channel uses
+    the faces between rows."""
+    frac = np.linspace(0.0, 1.0, samples + 1)
+    r = grid.r_faces[:-1, None] + (grid.r_faces[1:] - grid.r_faces[:-1])[:, None] * frac[None, :]
+    R = np.broadcast_to(r[None], (grid.n_z + 1,) + r.shape)
+    Z = np.broadcast_to(grid.z_faces[:, None, None], R.shape)
+    return np.ascontiguousarray(model.critical_time(R, Z), dtype=float)
+
+
 @njit(cache=True)
-def channel_fluxes(S, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_virtual):
+def face_openings(tc_face, t, M, channel_cell, opening):
+    """Open fraction of each ring's share of every horizontal face between rows at time t, in
+    place into `opening` (n_z + 1, n_r): the radial fraction of the ring, from its inner radius
+    outwards, where T_c <= t (linear between the samples of `tc_face`), when both cells the face
+    joins hold material and are channel cells; 0 otherwise. Rows 0 and n_z stay 0.
+
+    Why per face and sub-cell: the flowing boundary of the stagnant-zone model moves continuously
+    through a ring; switching a whole cell at its centroid's T_c (the closure before) released a
+    stagnant cell's fill in one burst when its centroid was reached (scene 6.2: a 7 wt% fines
+    spike at 22.7 s from the cell beside the outlet, whose T_c runs from 0.03 s at its inner top
+    corner to never at its outer bottom corner)."""
+    n_z1, n_r, K1 = tc_face.shape
+    K = K1 - 1
+    for i in range(n_r):
+        opening[0, i] = 0.0
+        opening[n_z1 - 1, i] = 0.0
+    for j in range(1, n_z1 - 1):
+        for i in range(n_r):
+            opening[j, i] = 0.0
+            if not (M[j - 1, i] > 0.0 and M[j, i] > 0.0 and channel_cell[j - 1, i]
+                    and channel_cell[j, i]):
+                continue
+            if tc_face[j, i, 0] > t:
+                continue
+            k = 1
+            while k <= K and tc_face[j, i, k] <= t:
+                k += 1
+            if k > K:
+                opening[j, i] = 1.0
+                continue
+            lo, hi = tc_face[j, i, k - 1], tc_face[j, i, k]
+            part = (t - lo) / (hi - lo) if np.isfinite(hi) and hi > lo else 0.0
+            opening[j, i] = (k - 1 + part) / K
+
+
+@njit(cache=True)
+def channel_fluxes(S, target, weights, opening, r_faces, z_faces, outlet_area, B, z_virtual):
     """Face volume fluxes (m^3/s) carrying a source S (m^3/s), spread over the rings of row
-    `target` by `weights`, to the outlet through the flowing cells, with the virtual sink
-    `z_virtual` (m) below the outlet plane. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r);
-    F_z < 0 is downward."""
-    n_z, n_r = flowing.shape
+    `target` by `weights`, to the outlet through the open parts of the faces between rows
+    (`opening`, from `face_openings`), with the virtual sink `z_virtual` (m) below the outlet
+    plane. Through face j the rings that are fully open from the axis carry the point-sink
+    profile over their whole width, the first ring that is not fully open over its open part
+    [r_i, r_i + opening (r_{i+1} - r_i)]; the axis ring always carries the channel below its
+    top. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r); F_z < 0 is downward."""
+    n_z = z_faces.shape[0] - 1
+    n_r = r_faces.shape[0] - 1
     F_r = np.zeros((n_z, n_r + 1))
     F_z = np.zeros((n_z + 1, n_r))
     if target < 0 or S == 0.0:
@@ -164,7 +221,7 @@ def channel_fluxes(S, target, weights, flowing, r_faces, z_faces, outlet_area, B
     for j in range(1, target + 1):
         z = z_faces[j] + z_virtual
         n_open = 0
-        while n_open < n_r and flowing[j, n_open] and flowing[j - 1, n_open]:
+        while n_open < n_r and opening[j, n_open] >= 1.0:
             n_open += 1
         n_open = max(n_open, 1)     # the axis ring always carries the channel below its top
         weight_sum = 0.0
@@ -172,12 +229,21 @@ def channel_fluxes(S, target, weights, flowing, r_faces, z_faces, outlet_area, B
             w = np.exp(-r_faces[i] ** 2 / (4.0 * B * z)) - np.exp(-r_faces[i + 1] ** 2 / (4.0 * B * z))
             down[j, i] = w
             weight_sum += w
-        if weight_sum < 1e-300:      # far tail of the profile: share by ring area instead
+        n_carry = n_open
+        if n_open < n_r and opening[j, n_open] > 0.0 and opening[j, n_open - 1] >= 1.0:
+            i = n_open
+            r_b = r_faces[i] + opening[j, i] * (r_faces[i + 1] - r_faces[i])
+            w = np.exp(-r_faces[i] ** 2 / (4.0 * B * z)) - np.exp(-r_b ** 2 / (4.0 * B * z))
+            down[j, i] = w
+            weight_sum += w
+            n_carry = n_open + 1
+        if weight_sum < 1e-300:      # far tail of the profile: share by open ring area instead
             weight_sum = 0.0
-            for i in range(n_open):
-                down[j, i] = r_faces[i + 1] ** 2 - r_faces[i] ** 2
+            for i in range(n_carry):
+                r_out = r_faces[i + 1] if i < n_open else r_faces[i] + opening[j, i] * (r_faces[i + 1] - r_faces[i])
+                down[j, i] = r_out ** 2 - r_faces[i] ** 2
                 weight_sum += down[j, i]
-        for i in range(n_open):
+        for i in range(n_carry):
             down[j, i] *= S / weight_sum
     for j in range(target + 1):
         last = 0                    # outermost ring of the row that carries any flow

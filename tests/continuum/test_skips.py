@@ -17,12 +17,9 @@ import pytest
 
 from continuum.case import load_case
 from continuum.coefficients_source import Coefficients, scene_coefficients
-from continuum.discharge import simulate_kinematic
-from continuum.discharge_kernel import crater_apex, kinematic_state
+from continuum.discharge import kinematic_step_fields, simulate_kinematic
 from continuum.geometry import FillSurface, Hopper
 from continuum.grid import build_grid
-from continuum.kinematic import (SMALL_CELL, build_material_tables, channel_fluxes, channel_top,
-                                 material_at, source_weights, virtual_sink_depth)
 from continuum.run import build_model, needs_transport
 from continuum.segregation import (mechanisms, segregation_fluxes, segregation_fluxes_reference,
                                    strain_rate)
@@ -117,19 +114,10 @@ def discharge_state(name, fraction, overrides=None):
     co = scene_coefficients(case)
     t = fraction * model.discharge_end_time
     m = simulate_kinematic(case, grid, model, co, t).final
-    tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
-    tc = model.critical_time(grid.r_centroid, grid.z_centroid)
-    ring = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
-    channel_cell = grid.volume >= SMALL_CELL * ring[None, :]
     dt = 0.01
-    apex = lambda tt: crater_apex(tt, case.flow_rate, model.end_vacated, model.vacated_table, model.apex_table)
-    M = material_at(apex(t), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
-    M_new = material_at(apex(t + dt), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
-    loss, flowing = np.empty(grid.shape), np.empty(grid.shape, dtype=bool)
-    S_total, _, target, weights = kinematic_state(M, M_new, dt, t + dt, tc, channel_cell, grid.outlet_area,
-                                                  tables.full, grid.volume, loss, flowing)
-    F_r, F_z = channel_fluxes(S_total, target, weights, flowing, grid.r_faces, grid.z_faces,
-                              grid.outlet_area, case.B, virtual_sink_depth(case.hopper.outlet_radius, case.B))
+    f = kinematic_step_fields(case, grid, model, t, dt)
+    M, M_new, loss, flowing = f["M"], f["M_new"], f["loss"], f["flowing"]
+    F_r, F_z, target, weights = f["F_r"], f["F_z"], f["target"], f["weights"]
     gamma = strain_rate(F_r, F_z, grid.area_r, grid.area_z, grid.r_centers, grid.dr, grid.dz, flowing)
     active = flowing & (M > 0.0) & (M_new > 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
