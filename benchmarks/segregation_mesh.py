@@ -24,23 +24,21 @@ step of the whole run. Writes results/benchmarks/segregation_mesh_kernels.csv.
 
 import argparse
 import csv
-import datetime
-import os
-import platform
 import statistics
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 from numba import njit
 
 from continuum.advection import outflow_rate
 from continuum.case import load_case
 from continuum.coefficients_source import scene_coefficients
-from continuum.discharge import simulate_kinematic
+from continuum.discharge import kinematic_step_fields, simulate_kinematic
+from continuum.discharge_kernel import crater_apex, kinematic_state
 from continuum.grid import build_grid
-from continuum.kinematic import channel_fluxes, channel_top, material_at, source_weights
+from continuum.kinematic import (build_material_tables, channel_fluxes, face_critical_times,
+                                 face_openings, material_at, virtual_sink_depth)
 from continuum.outlet import sample_outlet, weight_fractions
 from continuum.run import build_model
 from continuum.segregation import segregation_fluxes, segregation_fluxes_into, strain_rate
@@ -81,27 +79,23 @@ def _rep_material_at(n, apex, full, lo, hi, table):
 
 
 @njit
-def _rep_setup(n, t_new, M, M_new, dt, tc, channel_cell, full, outlet_area, volume, flowing):
+def _rep_setup(n, t_new, M, M_new, dt, tc, tc_face, channel_cell, full, outlet_area, volume, flowing,
+               loss, opening):
+    """kinematic_state (loss, flowing mask, avalanche row and weights) + face_openings."""
     s = 0.0
     for _ in range(n):
-        loss = np.maximum(M - M_new, 0.0) / dt
-        for j in range(M.shape[0]):
-            for i in range(M.shape[1]):
-                flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
-        for i in range(M.shape[1]):
-            if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
-                flowing[0, i] = True
-        target = channel_top(M_new, full, flowing)
-        w = source_weights(target, flowing, volume)
-        s += loss[0, 0] + w[0]
+        S_total, rows, target, w = kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area,
+                                                   full, volume, loss, flowing)
+        face_openings(tc_face, t_new, M_new, channel_cell, opening)
+        s += S_total + w[0]
     return s
 
 
 @njit
-def _rep_channel_fluxes(n, S, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_v):
+def _rep_channel_fluxes(n, S, target, weights, opening, r_faces, z_faces, outlet_area, B, z_v):
     s = 0.0
     for _ in range(n):
-        F_r, F_z = channel_fluxes(S, target, weights, flowing, r_faces, z_faces, outlet_area, B, z_v)
+        F_r, F_z = channel_fluxes(S, target, weights, opening, r_faces, z_faces, outlet_area, B, z_v)
         s += F_z[0, 0]
     return s
 
@@ -172,9 +166,6 @@ def _time_per_call(fn, *args, target_s=0.05, repeats=5):
 def kernel_profile(name, level, env):
     """Seconds per call of each kernel of the kinematic step, on the states at STATE_FRACTIONS of
     the discharge, against the measured seconds per step of the whole run."""
-    from continuum.discharge_kernel import crater_apex, kinematic_state
-    from continuum.fill import initial_composition
-    from continuum.kinematic import SMALL_CELL, build_material_tables, virtual_sink_depth
     case = load_case(REPO / "cases" / f"{name}.yaml", {"mesh.refinement": level})
     grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
     model = build_model(case)
@@ -189,8 +180,7 @@ def kernel_profile(name, level, env):
     attempts_per_step = 1.0   # rejected attempts are rare (see step_limited_by); counted as 1
     tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
     tc = model.critical_time(grid.r_centroid, grid.z_centroid)
-    ring = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
-    channel_cell = grid.volume >= SMALL_CELL * ring[None, :]
+    tc_face = face_critical_times(model, grid)
     d = np.asarray(case.params["mixture"]["diameters_m"], float)
     z_v = virtual_sink_depth(case.hopper.outlet_radius, case.B)
     rows = []
@@ -200,15 +190,10 @@ def kernel_profile(name, level, env):
         state = simulate_kinematic(case, grid, model, co, t)
         m = state.final
         dt = float(np.median(steps[(res.times > t - 1.0) & (res.times < t + 1.0)]))
+        f = kinematic_step_fields(case, grid, model, t, dt)
+        M, M_new, loss, flowing, opening = f["M"], f["M_new"], f["loss"], f["flowing"], f["opening"]
+        F_r, F_z, target, weights, upd = f["F_r"], f["F_z"], f["target"], f["weights"], f["rows"]
         apex = lambda tt: crater_apex(tt, case.flow_rate, model.end_vacated, model.vacated_table, model.apex_table)
-        M = material_at(apex(t), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
-        M_new = material_at(apex(t + dt), tables.full, tables.apex_lo, tables.apex_hi, tables.table)
-        loss, flowing = np.empty(grid.shape), np.empty(grid.shape, dtype=bool)
-        S_total, upd, target, weights = kinematic_state(M, M_new, dt, t + dt, tc, channel_cell,
-                                                        grid.outlet_area, tables.full, grid.volume,
-                                                        loss, flowing)
-        F_r, F_z = channel_fluxes(S_total, target, weights, flowing, grid.r_faces, grid.z_faces,
-                                  grid.outlet_area, case.B, z_v)
         gamma = strain_rate(F_r, F_z, grid.area_r, grid.area_z, grid.r_centers, grid.dr, grid.dz, flowing)
         active = flowing & (M > 0.0) & (M_new > 0.0)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -218,9 +203,10 @@ def kernel_profile(name, level, env):
         timings = {
             "material_at": _time_per_call(_rep_material_at, apex(t + dt), tables.full, tables.apex_lo,
                                           tables.apex_hi, tables.table),
-            "flowing_and_source": _time_per_call(_rep_setup, t + dt, M, M_new, dt, tc, channel_cell, tables.full,
-                                                 grid.outlet_area, grid.volume, flowing.copy()),
-            "channel_fluxes": _time_per_call(_rep_channel_fluxes, loss.sum(), target, weights, flowing,
+            "flowing_and_source": _time_per_call(_rep_setup, t + dt, M, M_new, dt, tc, tc_face,
+                                                 f["channel_cell"], tables.full, grid.outlet_area,
+                                                 grid.volume, flowing.copy(), loss.copy(), opening.copy()),
+            "channel_fluxes": _time_per_call(_rep_channel_fluxes, loss.sum(), target, weights, opening,
                                              grid.r_faces, grid.z_faces, grid.outlet_area, case.B, z_v),
             "outflow_rate": _time_per_call(_rep_outflow, F_r, F_z),
             "strain_rate": _time_per_call(_rep_strain_rate, F_r, F_z, grid.area_r, grid.area_z,
