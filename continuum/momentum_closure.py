@@ -10,7 +10,8 @@ State. phi (n_z, n_r), the solids volume fraction of the bulk (solids + air), an
 volumes m[k] (n_k, n_z, n_r), m^3 of bulk material of species k *at the fill packing* phi_fill
 (the units of `continuum.transport`: the solids volume of species k is phi_fill m[k]). Their
 sum is tied to phi, sum_k m[k] = phi V / phi_fill, and every term below keeps that identity
-(to round-off; its largest deviation is reported as `species_phi_mismatch`).
+(to one step's round-off: step 6 restores it every step; the largest deviation it removed is
+reported as `species_phi_mismatch`).
 
 One step t -> t + dt:
 1. momentum: face volume fluxes F (m^3/s, divergence-free in every cell, F_z[0] = -Q over the
@@ -56,7 +57,8 @@ Time step: the largest of max_step 2^-n (n = 0, 1, ...) below the transport Cour
 (`discharge_kernel.segregation_step_bound`); a power-of-two ladder so that dt changes, and
 with it the factorised matrix, only when a bound crosses a rung. The last step before a
 snapshot time or the end is shortened to land on it. max_step: time.max_step_s, default the
-paper's 1e-3 s.
+paper's 1e-3 s; a scene asking for the Courant-limited step sets it large (1 s). The first step,
+from rest (no fluxes yet), is bounded by the Courant number of the outlet flux alone.
 
 Outlet record: per step the bulk-material volume of each species leaving through the outlet
 (m^3), as `simulate_kinematic`. Material that reaches the open top of the domain and leaves
@@ -108,8 +110,10 @@ results/benchmarks/flow_scene_6_1.json):
   whole-cell sampling of T_c (half a cell of a 0.26 m width), not the solver.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
-imbalance) or a species volume that stays negative after 64 transport sub-steps raises
-`SolverError` naming the time, the cell and the quantity; nothing is returned.
+imbalance) or a species volume below its round-off bound after the transport (`negative_species`:
+-1e-13 of the cell's volume plus the bulk volume through its faces in the step, the scale of
+the sums the step adds there) raises `SolverError` naming the time, the cell and the quantity;
+nothing is returned.
 """
 
 import time
@@ -131,7 +135,7 @@ from continuum.stress_at_rest import StressAtRest
 from continuum.viscosity import ViscosityParams, critical_time_field
 
 DEFAULT_MAX_STEP = 1e-3          # s, the paper's largest step
-POSITIVITY_TOLERANCE = 1e-13     # relative to the largest cell volume: round-off
+POSITIVITY_TOLERANCE = 1e-13     # relative to a cell's volume plus its throughput: ~500 ulp
 SEGREGATION_MIN_FILL = 1e-3     # M / V below which a cell takes no segregation flux (air crumbs)
 TVD_COURANT = 0.5                # Courant bound of the bounded transport (advection.py)
 PROGRESS_TICKS = 50
@@ -433,6 +437,59 @@ def species_phi_mismatch(m, phi, volume, packing):
     return worst / volume.max()
 
 
+@njit(cache=True)
+def negative_species(m, volume, F_r, F_z, dt, tolerance):
+    """(k, j, i) of the species volume most below its round-off bound, -tolerance (V + dt
+    sum_faces |F|) (the cell's volume plus the bulk volume through its faces over dt: the
+    scale of the sums the step adds in that cell), or not finite; (-1, -1, -1) if none."""
+    n_k, n_z, n_r = m.shape
+    worst, at = 0.0, (-1, -1, -1)
+    for j in range(n_z):
+        for i in range(n_r):
+            scale = volume[j, i] + dt * (abs(F_r[j, i]) + abs(F_r[j, i + 1]) + abs(F_z[j, i])
+                                         + abs(F_z[j + 1, i]))
+            for k in range(n_k):
+                x = m[k, j, i]
+                if not np.isfinite(x):
+                    return k, j, i
+                if x < -tolerance * scale and x / scale < worst:
+                    worst, at = x / scale, (k, j, i)
+    return at
+
+
+@njit(cache=True)
+def tie_fraction(phi, m, volume, packing):
+    """Restore sum_k m[k] = phi V / packing exactly: phi <- packing sum_k m[k] / V in every open
+    cell (in place). Returns the deviation it removed, max |sum_k m - phi V / packing| over
+    cells relative to the largest cell volume (one step's round-off).
+
+    Why: phi and the species are two conservative records of the same material, each updated
+    with its own round-off (the divergence of phi, the limited species fluxes, the avalanche's
+    partial removals and its landings snapped to phi_fill). Left alone their difference is a
+    random walk fed by every volume that passes through a cell: in scene 6.1 at the Courant-
+    limited step the axis cell above the outlet had passed ~0.1 m^3 through it (the avalanche
+    feeds the channel there) and, once emptied to phi ~ 2e-11, held 2.8e-17 m^3 of species
+    against phi V / phi_fill = 1.4e-15 m^3. The limiter's positivity rests on the upwind
+    outflow O = dt sum_out F phi_f / phi_fill (from phi) not exceeding the species it takes
+    from (`limited_species_step`); with O > M the cell went to -1.8e-16 m^3 (t = 269 s). Tying
+    phi to the species every step keeps the two within one step's round-off, so the bound holds
+    to the round-off of the cell's own throughput. The species (flux form, exactly
+    conservative) are the primary record; phi follows them."""
+    n_k, n_z, n_r = m.shape
+    worst = 0.0
+    for j in range(n_z):
+        for i in range(n_r):
+            v = volume[j, i]
+            if v <= 0.0:
+                continue
+            s = 0.0
+            for k in range(n_k):
+                s += m[k, j, i]
+            worst = max(worst, abs(s - phi[j, i] * v / packing))
+            phi[j, i] = packing * s / v
+    return worst / volume.max()
+
+
 # -- the time loop --------------------------------------------------------------------------------
 def _ladder(max_step, bound):
     """Largest max_step * 2^-n (n >= 0) not above `bound`."""
@@ -475,7 +532,6 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     D, S, P, scaled, segregating = _coefficient_arrays(coefficients, n_k)
     d = np.asarray(case.params["mixture"]["diameters_m"], float)
     h = min(grid.dr, grid.dz)
-    vol_max = float(volume.max())
 
     capacity = 1 << 14
     rec_t, rec_out = np.empty(capacity), np.empty((capacity, n_k))
@@ -493,6 +549,8 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     stops = sorted({x for x in snap_set if 0.0 < x < end_time} | {float(end_time)} | ticks)
     snaps = {}
     zero_F = (np.zeros((n_z, n_r + 1)), np.zeros((n_z + 1, n_r)))
+    start_F_z = zero_F[1].copy()
+    start_F_z[0] = -solver.max_outlet_speedup * solver.outlet_speed * grid.outlet_area
     for x in snap_set:
         if x <= 0.0:
             snaps[x] = _momentum_snapshot(m, np.zeros(grid.shape, bool), *zero_F,
@@ -509,6 +567,11 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
         while t < stop * (1.0 - 1e-12):
             # step size: power-of-two ladder below the Courant and segregation bounds
             bound, limit = solver.max_time_step(), 0
+            if n_rec == 0:
+                # at rest there are no fluxes yet and the Courant bound is infinite: bound the
+                # first step by the outlet's own flux (at the largest speed-up), or a scene
+                # asking for the Courant-limited step (time.max_step_s = 1) starts with a 1 s step
+                bound = min(bound, cfl_time_step(zero_F[0], start_F_z, volume, solver.cfl))
             if bound >= max_step:
                 bound, limit = max_step, 2
             if segregating:
@@ -532,13 +595,14 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
             max_imbalance = max(max_imbalance, st["flux_imbalance"])
             phi, m, out_k, top_k, s_out, n_sub, n_lim = _transport(
                 phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
-                segregating, settling, dt, vol_max, t)
+                segregating, settling, dt, t)
             if use_avalanche:
                 moved, _, excess = avalanche(phi, m, volume, grid.z_faces, grid.dz, grid.dr,
                                              movable, packing, tan_repose)
                 avalanche_moved += moved
                 avalanche_steps += moved > 0.0
                 avalanche_excess = max(avalanche_excess, excess)
+            max_mismatch = max(max_mismatch, tie_fraction(phi, m, volume, packing))
             substep_steps += n_sub > 1
             limited_faces += n_lim
             speedup = solver.outlet_speedup
@@ -557,7 +621,6 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
             n_rec += 1
             if monitor is not None and monitor_every > 0 and n_rec % monitor_every == 0:
                 monitor(t, solver, phi, flowing)
-        max_mismatch = max(max_mismatch, species_phi_mismatch(m, phi, volume, packing))
         if stop in snap_set:
             snaps[stop] = _momentum_snapshot(m, flowing, solver.F_r, solver.F_z, gamma, solver.p,
                                              solver.mu_b, grid)
@@ -596,7 +659,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
 
 
 def _transport(phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S, P, d, scaled,
-               segregating, settling, dt, vol_max, t):
+               segregating, settling, dt, t):
     """transport_step over dt, in n equal sub-steps (same F) so that the Courant number of the
     step's own fluxes is <= TVD_COURANT (dt came from the previous step's fluxes)."""
     dt_tvd = cfl_time_step(F_r, F_z, grid.volume, TVD_COURANT)
@@ -616,9 +679,8 @@ def _transport(phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S,
         top += tp_
         s_out += so
         limited += lim
-    if mm.min() < -POSITIVITY_TOLERANCE * vol_max or not np.isfinite(mm).all():
-        k, j, i = np.unravel_index(int(np.argmin(np.where(np.isfinite(mm), mm, -np.inf))),
-                                   mm.shape)
+    k, j, i = negative_species(mm, grid.volume, F_r, F_z, dt, POSITIVITY_TOLERANCE)
+    if k >= 0:
         raise SolverError(f"t = {t + dt:.6g} s: species {k} volume {mm[k, j, i]:.3g} m^3 "
                           f"negative in cell (j={j}, i={i})")
     return ph, mm, out, top, s_out, n_sub, limited

@@ -158,3 +158,27 @@ def test_scene_6_2_full_discharge_conserves_species():
     rate = res.outlet_volume.sum(axis=1) / dt
     early = res.times < 5.0
     assert np.allclose(rate[early], case.flow_rate, rtol=1e-2)
+
+
+@pytest.mark.slow
+def test_scene_6_1_courant_limited_full_discharge_runs_to_the_end():
+    """Scene 6.1 on the paper's mesh with the step limited only by the Courant number
+    (time.max_step_s = 1, about 12 s on one core). It stopped at t = 269 s on a species volume
+    of -1.8e-16 m^3 in the axis cell above the outlet before phi was tied to the species every
+    step (`tie_fraction`): the two had drifted apart by the round-off of the volume that had
+    passed through that cell."""
+    case = load_case(f"{CASES}/consistency_6_1.yaml", {"physics.flow_closure": "momentum",
+                                                         "mesh.headroom_cells": 4,
+                                                         "time.max_step_s": 1.0})
+    grid = build_momentum_grid(case)
+    model = build_model(case)
+    end = 1.1 * model.discharge_end_time
+    res = simulate_momentum(case, grid, model, None, end)
+    initial, final, out, lost = balance(res)
+    assert res.times[-1] == pytest.approx(end, abs=1e-9)
+    assert res.stats["max_step_s"] > 4e-3                 # the Courant number, not 1e-3 s, limits
+    assert np.all(np.abs(initial - final - out - lost) / initial < 1e-10)
+    # the stagnant-zone model discharges 0.2707 of the 0.3119 m^3 fill (86.8%)
+    assert out.sum() / initial.sum() == pytest.approx(0.2707 / 0.3119, rel=0.02)
+    assert res.stats["species_phi_mismatch"] < 1e-12
+    assert res.final.min() >= -1e-13 * grid.volume.max()

@@ -8,7 +8,8 @@ import pytest
 from continuum.geometry import FillSurface, Hopper
 from continuum.grid import build_grid
 from continuum.momentum import MomentumSolver
-from continuum.momentum_closure import positive_compositions, transport_step
+from continuum.momentum_closure import (negative_species, positive_compositions, tie_fraction,
+                                        transport_step)
 from continuum.momentum_kernels import cfl_time_step
 from continuum.stagnant import StagnantZoneModel
 from continuum.transport import species_step
@@ -165,3 +166,39 @@ def test_outlet_speedup_needs_no_refactorisation_and_bulk_mode_keeps_q():
     phi_b[0] *= 0.5
     bulk.step(phi_b, 0.0, 1e-3)
     assert bulk.outlet_speedup == 1.0 and -bulk.F_z[0].sum() == pytest.approx(0.98e-3, rel=1e-12)
+
+
+def test_species_lagging_phi_go_negative_and_the_tie_keeps_them_positive():
+    """The limiter's positivity needs the upwind outflow computed from phi not to exceed the
+    species a cell holds, i.e. sum_k m = phi V / phi_fill. A near-empty cell whose species have
+    drifted below phi V / phi_fill (scene 6.1 at the Courant-limited step: 2.8e-17 m^3 against
+    1.4e-15 m^3, accumulated round-off of the volume that passed through it) is driven negative
+    by one step; after `tie_fraction` the same step keeps every species >= 0 and the identity."""
+    grid = cylinder(n_r=3, n_z=8)
+    phi, m, F_r, F_z, dt = column_state(grid)
+    j = 3                                           # interior row of the plug-flow ramp
+    m[:, j] *= 1e-3                                 # species lag phi there by 99.9%
+    _, m_new, *_ = step(phi, m, F_r, F_z, grid, dt)
+    assert m_new[:, j].min() < -0.1 * m[:, j].sum(axis=0).max() / 1e-3
+    drift = tie_fraction(phi, m, grid.volume, PACK)
+    assert drift > 0.1 * PACK * 1e-3                # the removed deviation is reported
+    assert np.abs(m.sum(axis=0) - phi * grid.volume / PACK).max() < 1e-15 * grid.volume.max()
+    phi_new, m_new, out, top, s_out, _ = step(phi, m, F_r, F_z, grid, dt)
+    assert m_new.min() >= 0.0
+    assert negative_species(m_new, grid.volume, F_r, F_z, dt, 1e-13) == (-1, -1, -1)
+
+
+def test_negative_species_bound_is_per_cell_volume_and_throughput():
+    """Round-off bound of the positivity check: -tol (V + dt sum_faces |F|) of each cell, so a
+    small axis cell is held to its own scale, not to the largest cell's."""
+    grid = cylinder(n_r=4, n_z=3)
+    V = grid.volume
+    F_r, F_z = np.zeros((3, 5)), np.zeros((4, 4))
+    m = np.zeros((2, 3, 4))
+    m[1, 1, 0] = -2e-13 * V[1, 0]                   # above the bound of the big cell, below its own
+    assert -2e-13 * V[1, 0] > -1e-13 * V.max()
+    assert negative_species(m, V, F_r, F_z, 1e-2, 1e-13) == (1, 1, 0)
+    F_z[2, 0] = -200.0 * V[1, 0]                   # ... unless 2 V of bulk passed through it
+    assert negative_species(m, V, F_r, F_z, 1e-2, 1e-13) == (-1, -1, -1)
+    m[0, 2, 3] = np.nan
+    assert negative_species(m, V, F_r, F_z, 1e-2, 1e-13) == (0, 2, 3)
