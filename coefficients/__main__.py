@@ -15,11 +15,10 @@ import argparse
 import logging
 import sys
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
-from coefficients import analysis, coefficient_file, figures, run
-from dem.trajectory import read_trajectory
+from coefficients import analysis, run
+from dem.trajectory import read_trajectory, trajectory_frames
 
 
 class StageBar:
@@ -45,116 +44,21 @@ class StageBar:
         self.stream.flush()
 
 
-class Stages:
-    """The stages of one compute_coefficients call, counted as they start and finish. The
-    Green-Kubo stage is one per species, known once the shear-cell trajectory has been read."""
+class StageCounter:
+    """`compute_coefficients`' progress callback: counts the planned stages as they start and
+    draws them on a StageBar (None: counts only)."""
 
-    def __init__(self, bar, gradient, gravity, with_cost, with_figures):
-        self.bar, self.done = bar, 0
-        self.plan = ["read shear cell", "Green-Kubo"]
-        if gradient:
-            self.plan += ["read shear-gradient cell", "direct shear segregation"]
-        if gravity:
-            self.plan += ["read gravity cell", "direct percolation"]
-        if with_cost:
-            self.plan.append("cost curve")
-        self.plan.append("write coefficient file")
-        if with_figures:
-            self.plan += [f"figure {name}" for name in ("vacf", "msd", "cost", "cross_checks")]
-        self.info, self.names = {}, []
+    def __init__(self, bar, plan):
+        self.bar, self.plan, self.done = bar, plan, 0
 
-    def species(self, names):
-        self.names = list(names)
-        first = next(i for i, s in enumerate(self.plan) if s.startswith("Green-Kubo"))
-        self.plan = [s for s in self.plan if not s.startswith("Green-Kubo")]
-        self.plan[first:first] = [f"Green-Kubo: {n}" for n in names]
-
-    def start(self, stage):
+    def __call__(self, stage):
         if self.bar:
             self.bar(self.done, len(self.plan), stage)
-
-    def finish(self):
         self.done += 1
 
     def close(self):
         if self.bar:
             self.bar(len(self.plan), len(self.plan), "done")
-
-
-@contextmanager
-def traced(stages, paths):
-    """Count the stages of compute_coefficients by wrapping, for the duration of the call, the
-    module functions it calls (the stage modules stay free of any progress code). `paths`:
-    {trajectory path: cell name}."""
-    saved = []
-
-    def wrap(module, name, wrapper):
-        original = getattr(module, name)
-        saved.append((module, name, original))
-        setattr(module, name, wrapper(original))
-
-    def stage(label):
-        def wrapper(original):
-            def call(*args, **kwargs):
-                stages.start(label)
-                out = original(*args, **kwargs)
-                stages.finish()
-                return out
-            return call
-        return wrapper
-
-    def read(original):
-        def call(path, *args, **kwargs):
-            cell = paths.get(str(path), "trajectory")
-            stages.start(f"read {cell}")
-            traj = original(path, *args, **kwargs)
-            stages.finish()
-            if cell == "shear cell":
-                names = list(traj.parameters["species_names"])
-                stages.species(names)
-                stages.info.update(n_particles=traj.n_particles, n_frames=traj.n_frames)
-            return traj
-        return call
-
-    in_green_kubo = [False]
-
-    def green_kubo(original):
-        def call(traj, *args, **kwargs):
-            in_green_kubo[0] = True
-            try:
-                return original(traj, *args, **kwargs)
-            finally:
-                in_green_kubo[0] = False
-                stages.finish()    # the last species
-        return call
-
-    def species_blocks(original):
-        # called once per species by analyse_shear_cell (species index: 4th argument), and again
-        # by cost_curve, which counts as one stage
-        def call(*args, **kwargs):
-            if in_green_kubo[0]:
-                index = kwargs.get("index", args[3] if len(args) > 3 else 0)
-                if index > 0:
-                    stages.finish()
-                name = stages.names[index] if index < len(stages.names) else f"species {index}"
-                stages.start(f"Green-Kubo: {name}")
-            return original(*args, **kwargs)
-        return call
-
-    try:
-        wrap(run, "read_trajectory", read)
-        wrap(analysis, "analyse_shear_cell", green_kubo)
-        wrap(analysis, "species_blocks", species_blocks)
-        wrap(analysis, "direct_shear_segregation", stage("direct shear segregation"))
-        wrap(analysis, "direct_percolation", stage("direct percolation"))
-        wrap(analysis, "cost_curve", stage("cost curve"))
-        wrap(coefficient_file, "write_atomic", stage("write coefficient file"))
-        for name in ("vacf", "msd", "cost", "cross_checks"):
-            wrap(figures, f"plot_{name}", stage(f"figure {name}"))
-        yield stages
-    finally:
-        for module, name, original in reversed(saved):
-            setattr(module, name, original)
 
 
 def _pm(entry, fmt=".3g"):
@@ -213,31 +117,27 @@ def main(argv=None):
     a = p.parse_args(argv)
     # the warnings are in the closing summary; log only errors, which would break a bar's line
     logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(message)s")
-    paths = {str(a.trajectory): "shear cell"}
-    if a.shear_gradient:
-        paths[str(a.shear_gradient)] = "shear-gradient cell"
-    if a.gravity:
-        paths[str(a.gravity)] = "gravity cell"
-    bar = None if a.quiet else StageBar(a.material)
-    t0 = time.perf_counter()
-    for path in paths:
-        if not Path(path).is_file():
+    for path in (a.trajectory, a.shear_gradient, a.gravity):
+        if path and not Path(path).is_file():
             print(f"coefficients: trajectory {path} does not exist", file=sys.stderr)
             return 2
-    stages = Stages(bar, a.shear_gradient, a.gravity, not a.no_cost, a.figures)
-    # the species (one Green-Kubo stage each), from the parameters and the first frame only
-    stages.species(list(read_trajectory(a.trajectory, frames=slice(0, 1)).parameters["species_names"]))
+    t0 = time.perf_counter()
+    first = read_trajectory(a.trajectory, frames=slice(0, 1))
+    info = {"n_particles": first.n_particles, "n_frames": trajectory_frames(a.trajectory)}
+    plan = run.planned_stages(first.parameters["species_names"], bool(a.shear_gradient),
+                              bool(a.gravity), not a.no_cost, bool(a.figures))
+    stages = StageCounter(None if a.quiet else StageBar(a.material), plan)
     try:
-        with traced(stages, paths):
-            doc = run.compute_coefficients(a.material, a.trajectory, a.output, a.figures,
-                                           a.shear_gradient, a.gravity, a.blocks, with_cost=not a.no_cost)
+        doc = run.compute_coefficients(a.material, a.trajectory, a.output, a.figures,
+                                       a.shear_gradient, a.gravity, a.blocks,
+                                       with_cost=not a.no_cost, progress=stages)
     except (ValueError, OSError) as err:
-        if bar and bar.tty:
+        if stages.bar and stages.bar.tty:
             sys.stderr.write("\n")
         print(f"coefficients: {type(err).__name__}: {err}", file=sys.stderr)
         return 1
     stages.close()
-    print(closing_summary(doc, a.output, stages.info, time.perf_counter() - t0, a.figures))
+    print(closing_summary(doc, a.output, info, time.perf_counter() - t0, a.figures))
     return 0
 
 

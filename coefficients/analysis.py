@@ -53,8 +53,9 @@ def frame_spacing(traj):
     return float(dt[0])
 
 
-def analyse_shear_cell(traj, n_blocks=N_BLOCKS):
-    """Green-Kubo coefficients per species; returns a dict (see coefficient_file.py)."""
+def analyse_shear_cell(traj, n_blocks=N_BLOCKS, on_species=None):
+    """Green-Kubo coefficients per species; returns a dict (see coefficient_file.py).
+    `on_species(name)`, if given, is called as each species' integrals start."""
     names = list(traj.parameters["species_names"])
     diameters = dict(zip(names, np.asarray(traj.parameters["species_diameters_m"], dtype=float)))
     prof = cell_profile(traj, degree=1)
@@ -65,6 +66,8 @@ def analyse_shear_cell(traj, n_blocks=N_BLOCKS):
     composition = dict(zip(names, comp))
     per_species, blocks_by_species = {}, {}
     for index, name in enumerate(names):
+        if on_species is not None:
+            on_species(name)
         blocks = species_blocks(traj.position, vprime, traj.species, index,
                                 prof.z_min, prof.z_max, dt, n_blocks)
         dzz, tensor, thermal, einstein, window = estimate_from_blocks(blocks)

@@ -18,19 +18,44 @@ from dem.trajectory import read_trajectory
 log = logging.getLogger("coefficients")
 
 
+def planned_stages(species_names, gradient=False, gravity=False, with_cost=True, with_figures=False):
+    """The stages `compute_coefficients` reports to its `progress` callback, in order."""
+    plan = ["read shear cell"] + [f"Green-Kubo: {n}" for n in species_names]
+    if gradient:
+        plan += ["read shear-gradient cell", "direct shear segregation"]
+    if gravity:
+        plan += ["read gravity cell", "direct percolation"]
+    if with_cost:
+        plan.append("cost curve")
+    plan.append("write coefficient file")
+    if with_figures:
+        plan += [f"figure {name}" for name in FIGURES]
+    return plan
+
+
+FIGURES = ("vacf", "msd", "cost", "cross_checks")
+
+
 def compute_coefficients(material, trajectory_path, output_path, figure_dir=None,
                          gradient_path=None, gravity_path=None, n_blocks=analysis.N_BLOCKS,
-                         with_cost=True):
-    """Compute, write (atomically) and return the coefficient document of one material."""
+                         with_cost=True, progress=None):
+    """Compute, write (atomically) and return the coefficient document of one material.
+    `progress(stage)`, if given, is called as each stage of `planned_stages` starts."""
+    stage = progress or (lambda name: None)
+    stage("read shear cell")
     traj = read_trajectory(trajectory_path)
     log.info("%s: %d particles, %d frames from %s", material, traj.n_particles, traj.n_frames,
              trajectory_path)
-    result = analysis.analyse_shear_cell(traj, n_blocks)
+    result = analysis.analyse_shear_cell(traj, n_blocks,
+                                         on_species=lambda name: stage(f"Green-Kubo: {name}"))
     checks = {"green_kubo_vs_einstein": coefficient_file.einstein_check(result)}
     hashes = {}
     direct_s = None
     if gradient_path:
-        direct_s = analysis.direct_shear_segregation(read_trajectory(gradient_path), n_blocks)
+        stage("read shear-gradient cell")
+        gradient = read_trajectory(gradient_path)
+        stage("direct shear segregation")
+        direct_s = analysis.direct_shear_segregation(gradient, n_blocks)
         hashes["shear_gradient"] = coefficient_file.sha256_of(gradient_path)
     checks["shear_segregation"] = coefficient_file.direct_check(
         analysis.gk_differences(result, "shear_segregation"), direct_s, "shear_gradient")
@@ -40,22 +65,31 @@ def compute_coefficients(material, trajectory_path, output_path, figure_dir=None
         if direct_s is not None and direct_s["log_shear_gradient_1_m"]:
             shear_diff = {n: (s["difference_m2_s"]["value"], s["difference_m2_s"]["stderr"])
                           for n, s in direct_s["species"].items()}
-        direct_p = analysis.direct_percolation(read_trajectory(gravity_path), shear_diff, n_blocks)
+        stage("read gravity cell")
+        gravity = read_trajectory(gravity_path)
+        stage("direct percolation")
+        direct_p = analysis.direct_percolation(gravity, shear_diff, n_blocks)
         hashes["gravity"] = coefficient_file.sha256_of(gravity_path)
     checks["percolation"] = coefficient_file.direct_check(
         analysis.gk_differences(result, "percolation"), direct_p, "gravity")
+    if with_cost:
+        stage("cost curve")
     cost = analysis.cost_curve(traj, n_blocks=n_blocks) if with_cost else []
     doc = coefficient_file.build_document(
         material, str(traj.parameters.get("material_sha256", "")),
         coefficient_file.sha256_of(trajectory_path), traj.parameters, result, checks, cost, hashes)
     for w in doc["warnings"]:
         log.warning(w)
+    stage("write coefficient file")
     coefficient_file.write_atomic(output_path, doc)
     if figure_dir:
-        figures.plot_vacf(result, f"{figure_dir}/vacf.png")
-        figures.plot_msd(result, f"{figure_dir}/msd.png")
-        figures.plot_cost(cost, f"{figure_dir}/cost.png")
-        figures.plot_cross_checks(checks, f"{figure_dir}/cross_checks.png")
+        plots = {"vacf": (figures.plot_vacf, result), "msd": (figures.plot_msd, result),
+                 "cost": (figures.plot_cost, cost),
+                 "cross_checks": (figures.plot_cross_checks, checks)}
+        for name in FIGURES:
+            stage(f"figure {name}")
+            plot, data = plots[name]
+            plot(data, f"{figure_dir}/{name}.png")
     return doc
 
 

@@ -98,6 +98,12 @@ def write_trajectory(path, traj, creator="coreflow-segregation dem"):
     os.replace(tmp, path)
 
 
+def trajectory_frames(path):
+    """Number of frames in a trajectory file, without reading them."""
+    with h5py.File(path, "r") as f:
+        return int(f["particles/all/position/time"].shape[0])
+
+
 def read_trajectory(path, frames=slice(None)):
     """Read a trajectory file written by `write_trajectory`. `frames` selects a range of frames."""
     with h5py.File(path, "r") as f:

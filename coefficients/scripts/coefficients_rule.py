@@ -1,4 +1,5 @@
-"""Snakemake script of rule `coefficients`: reads snakemake.input, calls the library, logs."""
+"""Snakemake script of rule `coefficients`: reads snakemake.input, calls the library, logs its
+stages as they start (the job's progress in results/logs/coefficients/<material>.log)."""
 
 import logging
 import os
@@ -9,6 +10,7 @@ snakemake = globals()["snakemake"]  # injected by Snakemake
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
                     format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+log = logging.getLogger("coefficients")
 inputs = snakemake.input
 compute_coefficients(
     material=snakemake.wildcards.material,
@@ -17,4 +19,5 @@ compute_coefficients(
     figure_dir=os.path.dirname(snakemake.output.figures[0]),
     gradient_path=inputs.get("shear_gradient"),
     gravity_path=inputs.get("gravity"),
+    progress=lambda stage: log.info("stage: %s", stage),
 )

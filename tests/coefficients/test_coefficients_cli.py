@@ -12,7 +12,7 @@ import sys
 import pytest
 
 import coefficients.__main__ as cli
-from coefficients import analysis, figures, run
+from coefficients import run
 from coefficients.run import compute_coefficients
 from tests.conftest import REPO
 
@@ -39,18 +39,15 @@ def cells(tmp_path_factory, binary_shear_cell):
 def full_run(cells):
     """The command line with every cell and figures, stderr a pipe (the log form of the bar)."""
     out, err = io.StringIO(), io.StringIO()
-    originals = (run.read_trajectory, analysis.species_blocks, analysis.cost_curve, figures.plot_msd)
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = cli.main(["synthetic_binary", str(cells / "shear.h5"), str(cells / "out.json"),
                          "--figures", str(cells / "fig"), "--shear-gradient", str(cells / "grad.h5"),
                          "--gravity", str(cells / "grav.h5")])
-    restored = originals == (run.read_trajectory, analysis.species_blocks, analysis.cost_curve,
-                             figures.plot_msd)
-    return code, out.getvalue(), err.getvalue(), restored
+    return code, out.getvalue(), err.getvalue()
 
 
 def test_progress_names_every_stage_in_order(full_run):
-    code, _, err, _ = full_run
+    code, _, err = full_run
     assert code == 0
     lines = err.splitlines()
     parsed = [re.fullmatch(r"synthetic_binary:\s+([\d.]+)%  \[(\d+)/(\d+)\] (.+)", line) for line in lines]
@@ -62,11 +59,12 @@ def test_progress_names_every_stage_in_order(full_run):
     assert [float(m.group(1)) for m in parsed] == [round(100 * k / n, 1) for k in range(n + 1)]
 
 
-def test_command_line_gives_the_library_result_and_leaves_the_stages_untouched(full_run, cells, tmp_path):
-    *_, restored = full_run
-    assert restored
+def test_command_line_gives_the_library_result(full_run, cells, tmp_path):
+    seen = []
     direct = compute_coefficients("synthetic_binary", cells / "shear.h5", tmp_path / "c.json", None,
-                                  cells / "grad.h5", cells / "grav.h5")
+                                  cells / "grad.h5", cells / "grav.h5", progress=seen.append)
+    # the library reports the stages the plan names, in order (no figures asked for here)
+    assert seen == run.planned_stages(["s0", "s1"], True, True, True, False) == STAGES[:9]
     doc = json.loads((cells / "out.json").read_text())
     assert doc["species"] == json.loads(json.dumps(direct["species"]))
     assert doc["cross_checks"] == json.loads(json.dumps(direct["cross_checks"]))
@@ -75,7 +73,7 @@ def test_command_line_gives_the_library_result_and_leaves_the_stages_untouched(f
 
 
 def test_closing_summary_shows_values_checks_and_warnings(full_run, cells):
-    _, out, _, _ = full_run
+    _, out, _ = full_run
     doc = json.loads((cells / "out.json").read_text())
     assert out.startswith(f"coefficients synthetic_binary: {cells / 'out.json'} (usable)")
     assert "400 grains, 2000 frames" in out
