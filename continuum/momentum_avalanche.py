@@ -63,24 +63,36 @@ FULL = 1.0 - 1e-9        # phi / phi_fill at and above which a cell is full
 
 
 @njit(cache=True)
-def column_height(phi, volume, z_faces, dz, packing, i):
-    """(H, A): surface height (m) of ring i's material stacked from its lowest open cell, and
-    the open area V / dz (m^2) of the cell where the stack ends (its top open cell if full)."""
-    n_z = phi.shape[0]
-    total = 0.0
-    for j in range(n_z):
-        total += phi[j, i] * volume[j, i] / packing
+def open_range(volume, i):
+    """(first, last): the lowest and highest open cells of ring i, (-1, -1) if none."""
     first = -1
     last = -1
-    for j in range(n_z):
+    for j in range(volume.shape[0]):
         if volume[j, i] > 0.0:
             if first < 0:
                 first = j
             last = j
+    return first, last
+
+
+@njit(cache=True)
+def column_height(phi, volume, z_faces, dz, packing, i):
+    """(H, A): surface height (m) of ring i's material stacked from its lowest open cell, and
+    the open area V / dz (m^2) of the cell where the stack ends (its top open cell if full)."""
+    first, last = open_range(volume, i)
+    return _column_height(phi, volume, z_faces, dz, packing, i, first, last)
+
+
+@njit(cache=True)
+def _column_height(phi, volume, z_faces, dz, packing, i, first, last):
+    """`column_height` with the ring's open range known (closed cells hold nothing)."""
     if first < 0:
         return np.inf, 0.0
+    total = 0.0
+    for j in range(first, last + 1):
+        total += phi[j, i] * volume[j, i] / packing
     left = total
-    for j in range(first, n_z):
+    for j in range(first, last + 1):
         v = volume[j, i]
         if v <= 0.0:
             continue
@@ -91,36 +103,70 @@ def column_height(phi, volume, z_faces, dz, packing, i):
 
 
 @njit(cache=True)
-def _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_limit):
+def _stack_height(total, volume, z_faces, dz, cum, first, last, i):
+    """(H, A) of `column_height` for ring i holding `total` (bulk m^3) from the cumulative open
+    volumes cum[:, i] (cum[first] = 0, cum[j + 1] = cum[j] + V[j]): the stack ends in the
+    lowest open cell j with cum[j + 1] > total (the last open cell if none), found by bisection.
+    The same height as `column_height`'s walk to round-off (it subtracts the volumes one by
+    one)."""
+    lo, hi = first, last                       # smallest j in [lo, hi] with cum[j + 1] > total
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if cum[mid + 1, i] > total:
+            hi = mid
+        else:
+            lo = mid + 1
+    v = volume[lo, i]
+    return z_faces[lo] + dz * (total - cum[lo, i]) / v, v / dz
+
+
+@njit(cache=True)
+def _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_limit, first,
+              top, taken):
     """Move up to x (m^3 of solids) from ring `donor`'s top movable cells into ring `receiver`'s
     landing cells (module docstring) that start below z_limit (the donor's surface height: the
     avalanche runs down the slope, never builds above where it came from). Returns the solids
-    volume moved."""
-    n_k, n_z, n_r = m.shape
+    volume moved.
+    first: the rings' lowest open cells; top: their highest cells holding material (phi > 0;
+    first - 1 if none), updated here; taken (n_k,): work array. The scans start at `top` and
+    stop where their answer is settled (at z_limit, or once the donor's material covers what
+    can move): the same arithmetic as scanning whole columns, without their air."""
+    n_k = m.shape[0]
     # room in the receiver: cells above its highest full cell, up to phi_fill
+    lo = first[receiver]
     land = 0
-    for j in range(n_z - 1, -1, -1):
+    for j in range(top[receiver], lo - 1, -1):
         if volume[j, receiver] > 0.0 and phi[j, receiver] >= FULL * packing:
             land = j + 1
             break
+    n_z = phi.shape[0]
     room = 0.0
-    for j in range(land, n_z):
-        if volume[j, receiver] > 0.0 and z_faces[j] < z_limit:
+    for j in range(max(land, lo), n_z):
+        if z_faces[j] >= z_limit:                 # z_faces increase: no room above
+            break
+        if volume[j, receiver] > 0.0:
             room += max(packing - phi[j, receiver], 0.0) * volume[j, receiver]
-    # removable material of the donor: from its top down to its first held cell
+    # removable material of the donor: from its top down to its first held cell, as far as it
+    # can matter (g = min(x, room, avail))
+    need = min(x, room)
+    if need <= 0.0:
+        return 0.0
+    lo, hi = first[donor], top[donor]
     avail = 0.0
-    for j in range(n_z - 1, -1, -1):
+    for j in range(hi, lo - 1, -1):
         if volume[j, donor] <= 0.0 or phi[j, donor] <= 0.0:
             continue
         if not movable[j, donor]:
             break
         avail += phi[j, donor] * volume[j, donor]
+        if avail >= need:
+            break
     g = min(x, room, avail)
     if g <= 0.0:
         return 0.0
-    taken = np.zeros(n_k)
+    taken[:] = 0.0
     left = g
-    for j in range(n_z - 1, -1, -1):
+    for j in range(hi, lo - 1, -1):
         if left <= 0.0:
             break
         v = volume[j, donor]
@@ -147,18 +193,20 @@ def _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_l
                     m[k, j, donor] -= dm
             phi[j, donor] -= left / v
             left = 0.0
+    while top[donor] >= lo and (volume[top[donor], donor] <= 0.0
+                                or phi[top[donor], donor] <= 0.0):
+        top[donor] -= 1
     moved = g - max(left, 0.0)
     # land in the receiver from the bottom of its landing cells up, at the mix of `taken`
     put = moved
-    taken_total = 0.0
-    for k in range(n_k):
-        taken_total += taken[k]
-    for j in range(land, n_z):
+    for j in range(max(land, first[receiver]), n_z):
         if put <= 0.0:
             break
         v = volume[j, receiver]
-        if v <= 0.0 or z_faces[j] >= z_limit:
+        if v <= 0.0:
             continue
+        if z_faces[j] >= z_limit:
+            break
         space = max(packing - phi[j, receiver], 0.0) * v
         if space <= 0.0:
             continue
@@ -168,6 +216,8 @@ def _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_l
             m[k, j, receiver] += taken[k] * share
         phi[j, receiver] = min(phi[j, receiver] + y / v, packing) if y < space else packing
         put -= y
+        if phi[j, receiver] > 0.0 and j > top[receiver]:
+            top[receiver] = j
     return moved
 
 
@@ -175,14 +225,34 @@ def _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_l
 def avalanche(phi, m, volume, z_faces, dz, dr, movable, packing, tan_repose, tolerance=1e-6,
               max_sweeps=0):
     """Relax the free surface to the repose slope in place (module docstring).
-    Returns (solids volume moved m^3, sweeps run, largest slope excess left / dz)."""
+    Returns (solids volume moved m^3, sweeps run, largest slope excess left / dz).
+    Cost: a transfer touches only the cells near the two rings' surfaces; the columns' heights
+    follow from their material totals (updated by what moved) and the cumulative open volumes,
+    by bisection."""
     n_z, n_r = phi.shape
     if max_sweeps <= 0:
         max_sweeps = 4 * n_r
+    first = np.empty(n_r, dtype=np.int64)
+    last = np.empty(n_r, dtype=np.int64)
+    top = np.empty(n_r, dtype=np.int64)
+    total = np.zeros(n_r)                       # bulk material of each ring, m^3
+    cum = np.zeros((n_z + 1, n_r))
     H = np.empty(n_r)
     A = np.empty(n_r)
     for i in range(n_r):
-        H[i], A[i] = column_height(phi, volume, z_faces, dz, packing, i)
+        first[i], last[i] = open_range(volume, i)
+        top[i] = first[i] - 1
+        if first[i] < 0:
+            H[i], A[i] = np.inf, 0.0
+            continue
+        for j in range(first[i], last[i] + 1):
+            v = volume[j, i]
+            total[i] += phi[j, i] * v / packing
+            cum[j + 1, i] = cum[j, i] + v
+            if v > 0.0 and phi[j, i] > 0.0:
+                top[i] = j
+        H[i], A[i] = _stack_height(total[i], volume, z_faces, dz, cum, first[i], last[i], i)
+    taken = np.empty(m.shape[0])
     drop = tan_repose * dr
     moved = 0.0
     sweeps = 0
@@ -207,12 +277,16 @@ def avalanche(phi, m, volume, z_faces, dz, dr, movable, packing, tan_repose, tol
                 continue
             x = packing * d / (1.0 / A[donor] + 1.0 / A[receiver])   # m^3 of solids
             g = _transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x,
-                          H[donor])
+                          H[donor], first, top, taken)
             if g > 0.0:
                 moved += g
                 changed = True
-                H[donor], A[donor] = column_height(phi, volume, z_faces, dz, packing, donor)
-                H[receiver], A[receiver] = column_height(phi, volume, z_faces, dz, packing,
+                total[donor] -= g / packing
+                total[receiver] += g / packing
+                H[donor], A[donor] = _stack_height(total[donor], volume, z_faces, dz, cum,
+                                                   first[donor], last[donor], donor)
+                H[receiver], A[receiver] = _stack_height(total[receiver], volume, z_faces, dz,
+                                                         cum, first[receiver], last[receiver],
                                                          receiver)
         if not changed:
             break
