@@ -116,12 +116,13 @@ the sums the step adds there) raises `SolverError` naming the time, the cell and
 nothing is returned.
 """
 
+import math
 import time
 
 import numpy as np
 from numba import njit
 
-from continuum.advection import composition_faces, flux_divergence
+from continuum.advection import flux_divergence
 from continuum.discharge import DischargeResult, SolverError, _snapshot
 from continuum.discharge_kernel import segregation_step_bound
 from continuum.fill import initial_composition
@@ -129,6 +130,7 @@ from continuum.geometry import Hopper
 from continuum.grid import build_grid
 from continuum.momentum import MomentumDivergence, MomentumSolver
 from continuum.momentum_avalanche import avalanche
+from continuum.momentum_faces import limited_faces
 from continuum.momentum_kernels import cfl_time_step
 from continuum.segregation import segregation_fluxes
 from continuum.stress_at_rest import StressAtRest
@@ -277,9 +279,15 @@ def limited_species_step(m, Fm_r, Fm_z, J_r, J_z, dt):
 
     Returns (m_new, outlet (k,), top (k,) bulk material m^3 through the outlet / the open top,
     number of faces with a < 1)."""
-    n_k, n_z, n_r = m.shape
     c, has = positive_compositions(m)
-    c_r, c_z = composition_faces(c, has, Fm_r, Fm_z)
+    return _limited_species_step(m, c, has, Fm_r, Fm_z, J_r, J_z, dt)
+
+
+@njit(cache=True)
+def _limited_species_step(m, c, has, Fm_r, Fm_z, J_r, J_z, dt):
+    """`limited_species_step` with the compositions (c, has) = positive_compositions(m) given."""
+    n_k, n_z, n_r = m.shape
+    c_r, c_z = limited_faces(c, has, Fm_r, Fm_z)
     out = np.zeros((n_z, n_r))                 # O: material leaving by the upwind part, m^3
     demand = np.zeros((n_k, n_z, n_r))
     for j in range(n_z):
@@ -375,7 +383,7 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
     (phi_new, m_new, outlet (k,) bulk material m^3, top (k,) bulk material m^3 lost through the
     open top, solids out m^3, faces limited by `limited_species_step`)."""
     n_k, n_z, n_r = m.shape
-    q_r, q_z = composition_faces(phi.reshape((1, n_z, n_r)), open_cell, F_r, F_z)
+    q_r, q_z = limited_faces(phi.reshape((1, n_z, n_r)), open_cell, F_r, F_z)
     G_r = F_r * q_r[0]
     G_z = F_z * q_z[0]
     div = flux_divergence(G_r, G_z)
@@ -392,8 +400,8 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
     M = np.zeros((n_z, n_r))
     for k in range(n_k):
         M += m[k]
+    c, has = positive_compositions(m)
     if segregating:
-        c, _ = positive_compositions(m)
         active = np.zeros((n_z, n_r), dtype=np.bool_)
         for j in range(n_z):
             for i in range(n_r):
@@ -417,7 +425,7 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
     else:
         J_r = np.zeros((n_k, n_z, n_r + 1))
         J_z = np.zeros((n_k, n_z + 1, n_r))
-    m_new, outlet, top, limited = limited_species_step(m, Fm_r, Fm_z, J_r, J_z, dt)
+    m_new, outlet, top, limited = _limited_species_step(m, c, has, Fm_r, Fm_z, J_r, J_z, dt)
     if settling_speed > 0.0:
         settle_species(m_new, phi_new, volume, area_z, flowing, packing, settling_speed, dt)
     return phi_new, m_new, outlet, top, solids_out, limited
@@ -495,8 +503,19 @@ def _ladder(max_step, bound):
     """Largest max_step * 2^-n (n >= 0) not above `bound`."""
     if bound >= max_step:
         return max_step
-    n = int(np.ceil(np.log2(max_step / bound) - 1e-12))
+    n = int(math.ceil(math.log2(max_step / bound) - 1e-12))
     return max_step * 2.0 ** (-n)
+
+
+@njit(cache=True)
+def max_where(x, mask, floor):
+    """max(floor, max of x where mask) (one pass, no temporary)."""
+    out = floor
+    for j in range(x.shape[0]):
+        for i in range(x.shape[1]):
+            if mask[j, i] and x[j, i] > out:
+                out = x[j, i]
+    return out
 
 
 def _coefficient_arrays(coefficients, n_k):
@@ -575,7 +594,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
             if bound >= max_step:
                 bound, limit = max_step, 2
             if segregating:
-                gmax = max(float(gamma[flowing].max()) if flowing.any() else 0.0, 1.0)
+                gmax = max_where(gamma, flowing, 1.0)
                 sb = segregation_step_bound(D, S, P, d, gmax, h, scaled, 0.4)
                 if sb < bound:
                     bound, limit = sb, 1
@@ -663,7 +682,7 @@ def _transport(phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S,
     """transport_step over dt, in n equal sub-steps (same F) so that the Courant number of the
     step's own fluxes is <= TVD_COURANT (dt came from the previous step's fluxes)."""
     dt_tvd = cfl_time_step(F_r, F_z, grid.volume, TVD_COURANT)
-    n_sub = max(1, int(np.ceil(dt / dt_tvd * (1.0 - 1e-12)))) if np.isfinite(dt_tvd) else 1
+    n_sub = max(1, int(math.ceil(dt / dt_tvd * (1.0 - 1e-12)))) if math.isfinite(dt_tvd) else 1
     h = dt / n_sub
     ph, mm = phi, m
     out = np.zeros(m.shape[0])

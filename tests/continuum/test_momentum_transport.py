@@ -14,6 +14,7 @@ from continuum.momentum_kernels import cfl_time_step
 from continuum.stagnant import StagnantZoneModel
 from continuum.transport import species_step
 from continuum.advection import composition_faces
+from continuum.momentum_faces import limited_faces
 from continuum.viscosity import ViscosityParams
 
 PACK = 0.66
@@ -202,3 +203,23 @@ def test_negative_species_bound_is_per_cell_volume_and_throughput():
     assert negative_species(m, V, F_r, F_z, 1e-2, 1e-13) == (-1, -1, -1)
     m[0, 2, 3] = np.nan
     assert negative_species(m, V, F_r, F_z, 1e-2, 1e-13) == (0, 2, 3)
+
+
+@pytest.mark.parametrize("n_k", [1, 3])
+def test_limited_faces_are_bitwise_the_advection_face_values(n_k):
+    """`momentum_faces.limited_faces` (scalar indexing) returns bitwise the face values of
+    `advection.composition_faces`, on adversarial states with both flux signs, the outlet and
+    the open top."""
+    rng = np.random.default_rng(11)
+    grid = cylinder()
+    for n in range(20):
+        phi, m = adversarial_state(grid, rng, n_k=max(n_k, 2))
+        c, has = positive_compositions(m[:n_k])
+        F_r, F_z = stream_fluxes(grid, np.random.default_rng(200 + n))
+        F_z[0] = rng.normal(size=grid.n_r) * 1e-4          # out of and into the outlet and top
+        F_z[-1] = rng.normal(size=grid.n_r) * 1e-4
+        F_r[rng.uniform(size=F_r.shape) < 0.2] = 0.0
+        for field, mask in ((phi[None], grid.volume > 0), (c, has)):
+            a = composition_faces(field, mask, F_r, F_z)
+            b = limited_faces(field, mask, F_r, F_z)
+            assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
