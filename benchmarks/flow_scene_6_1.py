@@ -36,6 +36,7 @@ from continuum.momentum_closure import (build_momentum_grid, build_momentum_solv
                                         simulate_momentum)
 from continuum.momentum_discharge import discharge_end, flow_diagnostics  # noqa: E402
 from continuum.run import build_model  # noqa: E402
+from continuum.viscosity import critical_time_field  # noqa: E402
 
 CASE = ROOT / "cases" / "consistency_6_1.yaml"
 WIDTH_HEIGHT = 0.47          # m, the paper's level
@@ -50,18 +51,23 @@ def scene_case(refine=1, headroom=4, overrides=None):
     return load_case(str(CASE), ov)
 
 
-def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_control=None):
+def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_control=None,
+                  subsamples=None):
     """Run the scene; returns (summary dict, table columns dict). `outlet_control`: the
-    MomentumSolver's (default: its default)."""
+    MomentumSolver's (default: its default); `subsamples`: sub-cell samples of T_c per direction
+    (`viscosity.critical_time_field`; None its default, 0 the whole-cell switch at the centroid)."""
     grid = build_momentum_grid(case)
     model = build_model(case)
     solver = build_momentum_solver(case, grid, model)
+    if subsamples is not None:
+        solver.use_critical_time(critical_time_field(model, grid, subsamples))
     if outlet_control is not None:
         solver.outlet_control = outlet_control
     t_end = t_end or 1.1 * model.discharge_end_time
     packing = case.fill_solids_fraction
     samples = {k: [] for k in ("t", "stagnant_ratio", "stagnant_ratio_outside_band", "width",
-                               "width_1e-3", "width_mask", "outlet_speedup")}
+                               "width_1e-3", "width_mask", "width_rows", "width_rows_1e-3",
+                               "width_fraction", "outlet_speedup")}
     wall0 = time.perf_counter()
 
     def monitor(t, solver, phi, flowing):
@@ -101,7 +107,7 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     t_apex = float(np.interp(0.0, model.apex_table[::-1], model.vacated_table[::-1]) / Q)
     above = (t > reach) & (t < t_apex)
     rate_err_above = np.abs(rate[above] / Q - 1.0)
-    cmp_ = (t <= 160.0) & np.isfinite(cols["width_1e-3"]) & np.isfinite(model_width) & (t > reach)
+    cmp_ = (t <= 160.0) & np.isfinite(cols["width_rows_1e-3"]) & np.isfinite(model_width) & (t > reach)
 
     def werr(key):
         e = np.abs(cols[key][cmp_] / model_width[cmp_] - 1.0)
@@ -114,7 +120,8 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     initial = res.initial.sum()
     balance = abs(initial - res.final.sum() - res.outlet_volume.sum()
                   - sum(st["lost_through_top_m3"])) / initial
-    w3, w2, wm = werr("width_1e-3"), werr("width"), werr("width_mask")
+    w3, w2, wm = werr("width_rows_1e-3"), werr("width_rows"), werr("width_mask")
+    ws3, ws2, wf = werr("width_1e-3"), werr("width"), werr("width_fraction")
     ratio_after = cols["stagnant_ratio"][after]
     summary = {
         "scene": "6.1", "case": str(CASE.relative_to(ROOT)), "mesh": list(grid.shape[::-1]),
@@ -136,12 +143,20 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
         "stagnant_speed_ratio_outside_band_max_after":
             float(cols["stagnant_ratio_outside_band"][after].max()),
         "stagnant_speed_ratio_max_before": float(cols["stagnant_ratio"][~after].max()),
+        "critical_time_subsamples": (None if isinstance(solver._tc, np.ndarray)
+                                     else int(round(solver._tc.times.shape[2] ** 0.5))),
         "width_threshold_1e-3_rel_error_max_t_le_160": w3[0],
         "width_threshold_1e-3_rel_error_mean_t_le_160": w3[1],
         "width_threshold_1e-3_rel_error_max_at_s": w3[2],
         "width_threshold_1e-2_rel_error_max_t_le_160": w2[0],
         "width_threshold_1e-2_rel_error_mean_t_le_160": w2[1],
+        "width_speed_interpolated_1e-3_rel_error_max_t_le_160": ws3[0],
+        "width_speed_interpolated_1e-3_rel_error_mean_t_le_160": ws3[1],
+        "width_speed_interpolated_1e-3_rel_error_max_at_s": ws3[2],
+        "width_speed_interpolated_1e-2_rel_error_max_t_le_160": ws2[0],
+        "width_speed_interpolated_1e-2_rel_error_mean_t_le_160": ws2[1],
         "width_tc_mask_rel_error_max_t_le_160": wm[0],
+        "width_flowing_fraction_rel_error_max_t_le_160": wf[0],
         "discharge_end_s": end, "discharge_end_model_s": t_model_end,
         "discharge_end_paper_s": PAPER_END,
         "discharge_end_rel_error_vs_paper": (end / PAPER_END - 1.0) if np.isfinite(end) else None,
@@ -224,6 +239,8 @@ def main(argv=None):
                     help="further case overrides (YAML values)")
     ap.add_argument("--outlet-control", choices=("solids", "bulk"), default=None,
                     help="MomentumSolver outlet_control (default: the solver's)")
+    ap.add_argument("--subsamples", type=int, default=None,
+                    help="sub-cell T_c samples per direction (0: whole-cell switch at the centroid)")
     ap.add_argument("--tag", default="", help="suffix of the output files")
     ap.add_argument("--compare", nargs=2, metavar=("DEFAULT_JSON", "PAPER_JSON"),
                     help="only write flow_paper_mode.{csv,md} from two finished runs")
@@ -237,15 +254,15 @@ def main(argv=None):
         ov.update({"time.max_step_s": 1e-3, "momentum.viscosity_interval": 1})
     case = scene_case(args.refine, args.headroom, ov)
     summary, cols = run_scene_6_1(case, args.t_end, args.sample_every,
-                                  outlet_control=args.outlet_control)
+                                  outlet_control=args.outlet_control, subsamples=args.subsamples)
     summary["overrides"] = ov
     summary["paper_mode"] = bool(args.paper_mode)
     out = ROOT / "results" / "benchmarks"
     out.mkdir(parents=True, exist_ok=True)
     tag = ("" if args.refine == 1 else f"_x{args.refine}") + args.tag
     names = ["t", "outlet_material_rate", "outlet_speedup", "stagnant_ratio",
-             "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask",
-             "width_stagnant_model", "discharged"]
+             "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask", "width_rows",
+             "width_rows_1e-3", "width_fraction", "width_stagnant_model", "discharged"]
     np.savetxt(out / f"flow_scene_6_1{tag}.csv", np.column_stack([cols[c] for c in names]),
                delimiter=",", header=",".join(names), comments="")
     (out / f"flow_scene_6_1{tag}.json").write_text(json.dumps(summary, indent=2) + "\n")

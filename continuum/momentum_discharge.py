@@ -22,14 +22,26 @@ Coupling, per step of length dt (s):
 
 Diagnostics (every `sample_every` steps):
 * outlet: volume rate (m^3/s, Q by construction) and bulk-material rate = solids rate / phi_max;
-* stagnant speed ratio: largest cell speed among cells holding material (phi > phi_max / 2)
-  with T_c > t, over the outlet speed Q / A_out; also excluding the transition band (cells
-  face-adjacent to flowing cells), where the cell-centred speed averages in a face shared with
-  the flowing zone;
-* width of the flowing zone at a height: 2 r where the cell speed at that level falls below
-  `flow_threshold` (default 1e-2; also recorded at 1e-3, "width_1e-3") times the outlet speed (linear interpolation between ring centres; the level
-  between two rows is the mean of both rows' speeds). NaN once the free surface at the wall is
-  below the level;
+* stagnant speed ratio: largest cell speed among stagnant cells holding material (phi >
+  phi_max / 2), over the outlet speed Q / A_out. Stagnant: the flowing fraction is zero (no
+  sub-cell sample of T_c has been reached, `continuum.flowing_fraction`; with one T_c per cell,
+  T_c > t), i.e. not in the solver's `flowing` mask; a partly flowing cell is not stagnant.
+  Also excluding the transition band (cells face-adjacent to flowing cells), where the
+  cell-centred speed averages in a face shared with the flowing zone;
+* width of the flowing zone at a height: 2 r where the cell speed falls below
+  `flow_threshold` (default 1e-2; also recorded at 1e-3) times the outlet speed, by linear
+  interpolation between ring centres. Two ways to reach a height between two rows:
+    - "width", "width_1e-3": threshold on the rows' speeds interpolated linearly in z (the
+      first estimator); where the boundary radius changes fast with z (the crater cone crosses
+      a row: 1.5 cells of radius per row at 34 degrees) the threshold, small against the
+      channel speed, picks the wider row's extent, so this estimator leans to the wider row;
+    - "width_rows", "width_rows_1e-3": each row's width at the threshold, interpolated
+      linearly in z: the boundary radius r_b(z) sampled at the row centres, a smooth function
+      of z, interpolated as such;
+  also "width_mask" (2 x the outer face radius of the flowing mask) and "width_fraction" (the
+  equivalent width of the flowing fraction, 2 sqrt(sum f (r_i+1^2 - r_i^2)), interpolated in z
+  the same way): the stagnant-zone field as the solver samples it. NaN once the free surface at
+  the wall is below the level;
 * material volume inside (sum phi V / phi_max) and discharged, for the volume balance.
 """
 
@@ -75,6 +87,14 @@ def level_speed(speed, grid, height):
     return (1.0 - w) * speed[j] + w * speed[j + 1]
 
 
+def level_rows(measure, field, grid, height):
+    """measure(row) of the two rows of `field` around `height` (m), interpolated linearly in z."""
+    zc = grid.z_centers
+    j = int(np.clip(np.searchsorted(zc, height) - 1, 0, len(zc) - 2))
+    w = np.clip((height - zc[j]) / (zc[j + 1] - zc[j]), 0.0, 1.0)
+    return (1.0 - w) * measure(field[j]) + w * measure(field[j + 1])
+
+
 def band_cells(flowing):
     """Stagnant cells face-adjacent to a flowing cell."""
     nb = np.zeros_like(flowing)
@@ -89,7 +109,9 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
     """The issue-3 numbers of the solver's current velocity field (module docstring):
     stagnant_ratio, stagnant_ratio_outside_band (speed over the outlet speed Q / A_out at s = 1),
     width, width_1e-3 (speed thresholds flow_threshold and 1e-3 of the outlet speed) and
-    width_mask (the flowing mask), m, at `width_height` (NaN once the wall ring there is empty)."""
+    width_mask (the flowing mask), width_rows, width_rows_1e-3 (row widths interpolated in z) and
+    width_fraction (of the solver's flowing fraction), m, at `width_height` (NaN once the wall
+    ring there is empty)."""
     grid = solver.grid
     u_out = solver.outlet_speed
     speed = solver.cell_speed()
@@ -107,10 +129,18 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
         w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
         wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
                          grid.r_centers, 0.5)
+        wr = level_rows(lambda row: speed_width(row, grid.r_centers, flow_threshold * u_out),
+                        speed, grid, width_height)
+        wr3 = level_rows(lambda row: speed_width(row, grid.r_centers, 1e-3 * u_out),
+                         speed, grid, width_height)
+        ring = grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2
+        wf = level_rows(lambda row: 2.0 * np.sqrt(np.dot(row, ring)),
+                        solver.flowing_fraction, grid, width_height)
     else:
-        w = w3 = wm = np.nan
+        w = w3 = wm = wr = wr3 = wf = np.nan
     return {"stagnant_ratio": ratio, "stagnant_ratio_outside_band": ratio_out, "width": w,
-            "width_1e-3": w3, "width_mask": wm}
+            "width_1e-3": w3, "width_mask": wm, "width_rows": wr, "width_rows_1e-3": wr3,
+            "width_fraction": wf}
 
 
 def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=100,

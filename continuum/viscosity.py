@@ -1,19 +1,36 @@
 """Pseudo-viscosity of the granular bulk (paper section 4, eq 2b).
 
-Granular pseudo-viscosity mu_gran per cell, in Pa s:
+Granular pseudo-viscosity mu_gran per cell, in Pa s, from the cell's flowing fraction f, the
+share of its open volume where t >= T_c (T_c the critical time of the stagnant-zone model,
+sampled inside the cell, `continuum.flowing_fraction`):
 
-* stagnant, t < T_c (T_c the critical time of the stagnant-zone model at the cell centroid):
-      mu_gran = mu_max                                   (paper: 1e6 Pa s, found by trial and error)
-* flowing, t >= T_c: the Drucker-Prager / Schaeffer viscoplastic law
+* stagnant, f = 0:  mu_gran = mu_max                     (paper: 1e6 Pa s, found by trial and error)
+* flowing part: the Drucker-Prager / Schaeffer viscoplastic law
       mu_fl = p sin(phi_r) / (phi_max * 2 sqrt(I2D)),        2 sqrt(I2D) = |gamma_dot|,
   regularised and bounded,
       mu_fl = clip( p+ sin(phi_r) / (phi_max sqrt(|gamma_dot|^2 + gamma_reg^2)), mu_min, mu_max ),
   with p+ = max(p, 0) the bulk pressure (Pa), phi_r the angle of repose, |gamma_dot| the
-  strain-rate magnitude sqrt(2 D':D') (1/s, D' the deviatoric strain-rate tensor).
-* transition band: stagnant cells within `band_cells` face-neighbour steps of a flowing cell;
-  in layer k = 1..n (k = 1 touches the flowing region) mu varies linearly from the mean flowing
-  value to mu_max, mu = mu_mean + k/(n+1) (mu_max - mu_mean); mu_mean is the volume-weighted mean
-  of mu_fl over the flowing cells holding material.
+  strain-rate magnitude sqrt(2 D':D') (1/s, D' the deviatoric strain-rate tensor);
+* a cell with 0 < f <= 1 takes the volume-weighted harmonic mean of its two parts,
+      1 / mu_gran = f / mu_fl + (1 - f) / mu_max,
+  (f = 1: mu_fl). Why harmonic: the channel boundary is near vertical (at 0.47 m in scene 6.1
+  its slope dr_b/dz is ~0.1), and the shear that matters there is du_z/dr across it. Where the
+  boundary crosses a cell the flowing part (inner, r < r_b) and the stagnant part (outer) carry
+  the same shear stress tau = mu du_z/dr (stress continuity across the interface, r tau is
+  constant over a cell width in steady axial flow) and their velocity drops add: across a cell of
+  width dr, du = tau (f dr / mu_fl + (1 - f) dr / mu_max) = tau dr / mu_gran. They shear in series;
+  the arithmetic mean (parts in parallel, right for shear along an interface that does not cross
+  the flow) would keep the cell stagnant until f ~ 1 - mu_fl/mu_max, i.e. the whole-cell switch
+  again. For an interface normal to the flow (the crater surface, horizontal shear layers) the
+  harmonic mean errs on the fluid side; there the flowing region is the surface layer the
+  avalanche and the flowing law keep moving anyway. tests/continuum/test_momentum_viscous.py
+  checks the choice on Poiseuille flow with a stagnant annulus at a radius inside a cell;
+* transition band: cells with f = 0 within `band_cells` face-neighbour steps of a cell with
+  f > 0; in layer k = 1..n (k = 1 touches the flowing region) mu varies linearly from the mean
+  flowing value to mu_max, mu = mu_mean + k/(n+1) (mu_max - mu_mean), mu_mean the mean of mu_fl
+  over the flowing volume (weights f phi V). Kept consistent with the fraction by making mu
+  monotone outwards: a band cell takes at least the largest mu of its inner neighbours (a cell
+  with tiny f, mu_gran ~ mu_fl / f, can be stiffer than the linear band value).
 
 Bulk viscosity (paper eq 2b): mu_b = phi mu_gran + (1 - phi) mu_air, phi the solids fraction.
 
@@ -29,14 +46,19 @@ Choices the paper leaves open, and why:
 * mu_min (default 1 Pa s) is a floor where p -> 0 at the free surface; there the material is
   liquid-like and avalanches into the channel, as the paper describes; the floor only keeps the
   momentum matrix well scaled.
-* The band lies on the stagnant side of the T_c boundary, so the flowing region is exactly the
-  T_c <= t region of the stagnant-zone model; the paper says only "thin"; one cell is the default.
+* The band lies on the stagnant side of the T_c boundary (cells with f = 0), so the flowing
+  region is the T_c <= t region of the stagnant-zone model to within the sub-cell sampling; the
+  paper says only "thin"; one cell is the default.
+* A critical-time field given as one value per cell (an (n_z, n_r) array, e.g. T_c at the
+  centroids) is the whole-cell switch, f = 1 where t >= T_c, else 0.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+
+from continuum.flowing_fraction import SubcellCriticalTime, sample_critical_time
 
 
 @dataclass(frozen=True)
@@ -66,21 +88,24 @@ def drucker_prager(p, gamma_dot, sin_phi, max_packing, gamma_reg, mu_min, mu_max
 
 
 @njit(cache=True)
-def granular_viscosity(critical_time, t, phi, volume, p, gamma_dot, sin_phi, max_packing,
-                       gamma_reg, mu_min, mu_max, band_cells, mu_gran, flowing):
-    """Fill mu_gran (Pa s) and the flowing mask (1 where t >= T_c) of every cell; returns the
-    volume-weighted mean flowing viscosity (Pa s; mu_max when nothing flows)."""
+def granular_viscosity(fraction, phi, volume, p, gamma_dot, sin_phi, max_packing, gamma_reg,
+                       mu_min, mu_max, band_cells, mu_gran, flowing):
+    """Fill mu_gran (Pa s) and the flowing mask (1 where f > 0) of every cell from its flowing
+    fraction f (module docstring); returns the mean of mu_fl over the flowing volume (weights
+    f phi V; Pa s; mu_max when nothing flows)."""
     n_z, n_r = phi.shape
     total = 0.0
     weight = 0.0
     for j in range(n_z):
         for i in range(n_r):
-            if volume[j, i] > 0.0 and t >= critical_time[j, i]:
+            f = fraction[j, i]
+            if volume[j, i] > 0.0 and f > 0.0:
                 flowing[j, i] = 1
                 mu = drucker_prager(p[j, i], gamma_dot[j, i], sin_phi, max_packing, gamma_reg,
                                     mu_min, mu_max)
-                mu_gran[j, i] = mu
-                w = volume[j, i] * phi[j, i]
+                # parts in series across a near-vertical boundary: harmonic mean
+                mu_gran[j, i] = 1.0 / (f / mu + (1.0 - f) / mu_max) if f < 1.0 else mu
+                w = volume[j, i] * phi[j, i] * f
                 total += w * mu
                 weight += w
             else:
@@ -98,22 +123,20 @@ def granular_viscosity(critical_time, t, phi, volume, p, gamma_dot, sin_phi, max
             for i in range(n_r):
                 if layer[j, i] != 0 or volume[j, i] <= 0.0:
                     continue
-                reached = False
+                inner = 0.0               # largest mu of the reached inner neighbours
                 for dj, di in ((1, 0), (-1, 0), (0, 1), (0, -1)):
                     jj, ii = j + dj, i + di
                     if 0 <= jj < n_z and 0 <= ii < n_r:
                         prev = layer[jj, ii]
-                        if prev == -1 and k == 1:
-                            reached = True
-                        elif prev == k - 1 and prev > 0:
-                            reached = True
-                if reached:
+                        if (prev == -1 and k == 1) or (prev == k - 1 and prev > 0):
+                            inner = max(inner, mu_gran[jj, ii])
+                if inner > 0.0:
                     layer[j, i] = -(k + 1)    # marked this pass; fixed below
+                    mu_gran[j, i] = max(mean + k / (band_cells + 1.0) * (mu_max - mean), inner)
         for j in range(n_z):
             for i in range(n_r):
                 if layer[j, i] == -(k + 1):
                     layer[j, i] = k
-                    mu_gran[j, i] = mean + k / (band_cells + 1.0) * (mu_max - mean)
     return mean
 
 
@@ -126,21 +149,37 @@ def bulk_viscosity(phi, mu_gran, mu_air, mu_b):
             mu_b[j, i] = phi[j, i] * mu_gran[j, i] + (1.0 - phi[j, i]) * mu_air
 
 
+def flowing_fraction(critical_time, t, volume):
+    """Flowing fraction f (n_z, n_r) at time t (s): from a SubcellCriticalTime, or 1 where
+    t >= T_c for one T_c per cell (an (n_z, n_r) array)."""
+    if isinstance(critical_time, SubcellCriticalTime):
+        return critical_time.fraction(t)
+    return ((t >= critical_time) & (volume > 0.0)).astype(float)
+
+
 def pseudo_viscosity(params, critical_time, t, phi, volume, p, gamma_dot):
-    """Cell fields (mu_gran, mu_b, flowing, mu_mean) at time t (s) for solids fraction phi, bulk
-    pressure p (Pa) and strain-rate magnitude gamma_dot (1/s), all (n_z, n_r) arrays."""
+    """Cell fields (mu_gran, mu_b, flowing, mu_mean, fraction) at time t (s) for solids fraction
+    phi, bulk pressure p (Pa) and strain-rate magnitude gamma_dot (1/s), all (n_z, n_r) arrays;
+    `critical_time` a SubcellCriticalTime or one T_c per cell (s)."""
+    fraction = flowing_fraction(critical_time, float(t), volume)
     mu_gran = np.empty_like(phi)
     mu_b = np.empty_like(phi)
     flowing = np.zeros(phi.shape, dtype=np.int64)
-    mean = granular_viscosity(critical_time, float(t), phi, volume, p, gamma_dot,
-                              np.sin(params.repose_angle), params.max_packing, params.gamma_reg,
-                              params.mu_min, params.mu_max, int(params.band_cells), mu_gran,
-                              flowing)
+    mean = granular_viscosity(fraction, phi, volume, p, gamma_dot, np.sin(params.repose_angle),
+                              params.max_packing, params.gamma_reg, params.mu_min, params.mu_max,
+                              int(params.band_cells), mu_gran, flowing)
     bulk_viscosity(phi, mu_gran, params.mu_air, mu_b)
-    return mu_gran, mu_b, flowing.astype(bool), mean
+    return mu_gran, mu_b, flowing.astype(bool), mean, fraction
 
 
-def critical_time_field(model, grid):
-    """T_c (s) of the stagnant-zone `model` that the momentum solver's pseudo-viscosity reads:
-    at the cell centroids, (n_z, n_r), inf where the model never sets the material flowing."""
-    return model.critical_time(grid.r_centroid, grid.z_centroid)
+def critical_time_field(model, grid, subsamples=None):
+    """T_c field of the stagnant-zone `model` that the momentum solver's pseudo-viscosity reads:
+    n x n sub-cell samples per cell (`flowing_fraction.sample_critical_time`, n = `subsamples`,
+    default flowing_fraction.SUBSAMPLES), so that cells crossed by the model's boundary flow in
+    proportion to their flowing volume; `subsamples=0` gives the whole-cell switch at the
+    centroid, an (n_z, n_r) array (inf where the model never sets the material flowing)."""
+    if subsamples == 0:
+        return model.critical_time(grid.r_centroid, grid.z_centroid)
+    if subsamples is None:
+        return sample_critical_time(model, grid)
+    return sample_critical_time(model, grid, int(subsamples))

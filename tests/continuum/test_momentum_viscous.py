@@ -14,6 +14,7 @@
 """
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
@@ -97,3 +98,179 @@ def test_hoop_term_matters():
     u = r * (R**2 - r**2)
     err = np.abs((K.tocsr() @ u) / V - 8.0 * MU * r).max() / (8 * MU * R)
     assert err > 0.1
+
+
+# -- a stagnant annulus whose inner radius is not on a cell face ----------------------------------
+# Axial Poiseuille flow in a pipe of radius R whose material flows for r < a and is stagnant
+# (mu_max) for a < r < R: with the stress -G r / 2 continuous across r = a,
+#     u(r) = G (R^2 - r^2) / (4 mu_max)                                  for r > a,
+#     u(r) = G (R^2 - a^2) / (4 mu_max) + G (a^2 - r^2) / (4 mu_fl)      for r < a,
+#     Q = pi G a^4 / (8 mu_fl) + pi G a^2 (R^2 - a^2) / (4 mu_max) + pi G (R^2 - a^2)^2 / (8 mu_max).
+# The cells get their viscosity from `viscosity.pseudo_viscosity` with the flowing fraction of
+# `flowing_fraction.sample_critical_time` (T_c = 0 for r < a, never beyond), so the test runs
+# the solver's own path from the stagnant-zone field to the cell viscosity.
+MU_MAX = 1e4 * MU
+PIPE_H, PIPE_NZ = 1.0, 20       # m: ten radii, the flow is fully developed at the top row
+
+
+class AnnulusModel:
+    """A stand-in stagnant-zone model: flowing for r <= a from t = 0, never beyond."""
+
+    def __init__(self, hopper, a):
+        self.hopper, self.a = hopper, a
+
+    def critical_time(self, r, z):
+        return np.where(np.asarray(r) <= self.a, 0.0, np.inf)
+
+
+def annulus_exact_rate(a):
+    return (np.pi * G * a**4 / (8 * MU) + np.pi * G * a**2 * (R**2 - a**2) / (4 * MU_MAX)
+            + np.pi * G * (R**2 - a**2) ** 2 / (8 * MU_MAX))
+
+
+def annulus_cell_viscosity(grid, hopper, a, subsamples):
+    from continuum.viscosity import ViscosityParams, critical_time_field, pseudo_viscosity
+    repose = np.radians(30.0)
+    params = ViscosityParams(repose, 0.66, mu_max=MU_MAX, mu_min=1e-3 * MU)
+    # Drucker-Prager value exactly MU at zero strain rate: p sin(phi) / (phi_max gamma_reg) = MU
+    p = np.full(grid.shape, MU * 0.66 * params.gamma_reg / np.sin(repose))
+    tc = critical_time_field(AnnulusModel(hopper, a), grid, subsamples)
+    phi = np.full(grid.shape, 1.0)      # mu_b = mu_gran
+    mu_gran, _, _, _, fraction = pseudo_viscosity(params, tc, 0.0, phi, grid.volume, p,
+                                                  np.zeros(grid.shape))
+    return mu_gran, fraction
+
+
+def annulus_rate_error(n_r, a, subsamples=None):
+    """Relative error of the discrete flow rate (top row, fully developed) against Q(a)."""
+    hopper = Hopper(R, PIPE_H, 0.0, 0.5 * R, R)
+    grid = build_grid(hopper, FillSurface(PIPE_H, 0.0, R), n_r, PIPE_NZ)
+    mu, _ = annulus_cell_viscosity(grid, hopper, a, subsamples)
+    ur_id, uz_id, p_id, n = mk.number_unknowns(grid.area_r, grid.area_z, grid.volume)
+    rows, cols, vals, rhs = mk.assemble(
+        grid.r_faces, grid.dr, grid.dz, grid.area_r, grid.area_z, grid.volume, ur_id, uz_id,
+        p_id, n, mu, np.full(grid.shape, 1e-30), 1.0, np.zeros((PIPE_NZ, n_r + 1)),
+        np.zeros((PIPE_NZ + 1, n_r)), np.zeros(n_r), np.zeros(n_r))
+    A = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    ids = uz_id[uz_id >= 0]
+    V = grid.area_z[1:] * grid.dz
+    V[-1] *= 0.5
+    u = spsolve(A[ids][:, ids].tocsc(), G * V[uz_id[1:] >= 0]).reshape(PIPE_NZ, n_r)
+    return float(np.sum(u[-1] * grid.area_z[-1]) / annulus_exact_rate(a) - 1.0)
+
+
+POSITIONS = (0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 0.95)    # of a within its cell
+MESHES = (8, 16, 32, 64)
+
+
+def annulus_errors(subsamples=None):
+    """errors[mesh, position], a = (0.6 n_r rounded down + s) dr."""
+    return np.array([[annulus_rate_error(n, (int(0.6 * n) + s) * R / n, subsamples)
+                      for s in POSITIONS] for n in MESHES])
+
+
+def test_flowing_fraction_of_the_annulus_cells():
+    """The sub-cell samples give each ring the volume fraction of r < a to the midpoint rule."""
+    n_r = 8
+    hopper = Hopper(R, PIPE_H, 0.0, 0.5 * R, R)
+    grid = build_grid(hopper, FillSurface(PIPE_H, 0.0, R), n_r, 4)
+    a = 4.3 * R / n_r
+    mu, f = annulus_cell_viscosity(grid, hopper, a, None)
+    lo, hi = grid.r_faces[:-1], grid.r_faces[1:]
+    exact = (np.clip(a, lo, hi) ** 2 - lo**2) / (hi**2 - lo**2)
+    assert np.allclose(f, exact[None, :], atol=1.0 / 16)
+    assert np.all(f[:, :4] == 1.0) and np.all(f[:, 5:] == 0.0) and 0 < f[0, 4] < 1
+    # harmonic blend in the partly flowing ring
+    assert np.allclose(mu[:, 4], 1.0 / (f[:, 4] / MU + (1 - f[:, 4]) / MU_MAX), rtol=1e-12)
+
+
+def series_pipe_rate_error(n_r, a, blend):
+    """The same annulus flow on a reference radial finite-volume operator whose face viscosity
+    is the series (harmonic) mean of the two half cells it spans, the consistent mean for
+    shear across an interface: -(1/r) d/dr (r mu du/dr) = G / mu-weighted, no slip at R (ghost
+    at dr / 2), regular at the axis. `blend` makes the cell viscosity from the flowing fraction
+    f of each ring (exact volume fraction of r < a)."""
+    rf = np.linspace(0.0, R, n_r + 1)
+    lo, hi = rf[:-1], rf[1:]
+    f = (np.clip(a, lo, hi) ** 2 - lo**2) / (hi**2 - lo**2)
+    mu = blend(f)
+    dr = R / n_r
+    face = 2.0 / (1.0 / mu[:-1] + 1.0 / mu[1:])          # interior faces 1..n_r-1
+    c = 2.0 * np.pi * rf[1:-1] * face / dr
+    K = np.zeros((n_r, n_r))
+    K[np.arange(n_r - 1), np.arange(n_r - 1)] += c
+    K[np.arange(1, n_r), np.arange(1, n_r)] += c
+    K[np.arange(n_r - 1), np.arange(1, n_r)] -= c
+    K[np.arange(1, n_r), np.arange(n_r - 1)] -= c
+    K[-1, -1] += 2.0 * np.pi * R * mu[-1] / (0.5 * dr)   # wall
+    V = np.pi * (hi**2 - lo**2)
+    u = np.linalg.solve(K, G * V)
+    return float(np.sum(u * V) / annulus_exact_rate(a) - 1.0)
+
+
+BLENDS = {
+    "harmonic": lambda f: 1.0 / (f / MU + (1.0 - f) / MU_MAX),
+    "arithmetic": lambda f: f * MU + (1.0 - f) * MU_MAX,
+    "geometric": lambda f: MU ** f * MU_MAX ** (1.0 - f),
+}
+
+
+def series_errors(blend):
+    return np.array([[series_pipe_rate_error(n, (int(0.6 * n) + s) * R / n, blend)
+                      for s in POSITIONS] for n in MESHES])
+
+
+def test_harmonic_blend_is_second_order_wherever_the_interface_falls():
+    """The choice of blend, checked on the reference operator (independent of the solver's
+    corner mean): with the harmonic (series) blend of the partly flowing ring the flow rate
+    converges at second order to the analytic Q(a), and the error hardly depends on where a
+    falls in its cell; the arithmetic and geometric blends are first order and position
+    dependent (errors at 64 rings > 10x the harmonic blend's). Measured, worst over the seven
+    positions at 8/16/32/64 rings: harmonic 0.102, 0.022, 0.0053, 0.0013 (order 2.0-2.2; its
+    spread over positions falls at order 2.0-2.4), arithmetic 0.55 ... 0.093 and geometric
+    0.39 ... 0.064 (order 0.8-0.9)."""
+    e = series_errors(BLENDS["harmonic"])
+    worst = np.abs(e).max(axis=1)
+    assert np.all(orders(worst) > 1.9), (worst, orders(worst))
+    assert worst[-1] < 2e-3
+    spread = e.max(axis=1) - e.min(axis=1)
+    assert np.all(orders(spread) > 1.9), (spread, orders(spread))
+    for name in ("arithmetic", "geometric"):
+        other = np.abs(series_errors(BLENDS[name])).max(axis=1)
+        assert other[-1] > 10 * worst[-1], (name, other)
+        assert np.all(orders(other) < 1.2), (name, orders(other))
+
+
+def test_solver_operator_with_a_stagnant_annulus_inside_a_cell():
+    """The solver's own operator (momentum_kernels.assemble) with the cell viscosities of
+    `pseudo_viscosity` from sub-cell T_c samples (harmonic blend in the partly flowing ring)
+    against the whole-cell switch at the centroid (subsamples = 0). Both converge at first
+    order: the solver's corner viscosity is the geometric mean of the four cells around a
+    corner (`momentum_kernels.corner_viscosity`), and between a flowing ring and a stagnant one
+    (mu_max / mu_fl = 1e4 here) it is sqrt(mu_fl mu_max), so the discrete no-slip line sits near
+    the centre of the last flowing ring rather than at a. The fraction makes that line move
+    with a inside the cell instead of jumping a whole cell at the centroid: measured at 8 .. 64
+    rings, worst error 0.45, 0.22, 0.11, 0.055 (centroid: 0.64, 0.36, 0.19, 0.099), spread over
+    the positions 0.30 ... 0.036 (centroid 0.51 ... 0.084)."""
+    frac, cent = annulus_errors(None), annulus_errors(0)
+    w_f, w_c = np.abs(frac).max(axis=1), np.abs(cent).max(axis=1)
+    assert np.all(orders(w_f) > 0.95), (w_f, orders(w_f))
+    assert np.all(w_f < 0.75 * w_c), (w_f, w_c)
+    s_f = frac.max(axis=1) - frac.min(axis=1)
+    s_c = cent.max(axis=1) - cent.min(axis=1)
+    assert np.all(s_f < 0.6 * s_c), (s_f, s_c)
+    assert np.all(frac < 0.0)            # the flowing channel is too narrow, never too wide
+
+
+@pytest.mark.xfail(strict=True, reason="measured: first order (0.45, 0.22, 0.11, 0.055 at 8..64 "
+                   "rings; error -0.019 .. -0.055 at 64 rings depending on where a falls): the "
+                   "geometric-mean corner viscosity of momentum_kernels.corner_viscosity puts the "
+                   "no-slip line near the last flowing ring's centre; with a series (harmonic) "
+                   "mean across the interface the same operator gives 0.10, 0.022, 0.0053, 0.0013 "
+                   "(test_harmonic_blend_is_second_order_wherever_the_interface_falls)")
+def test_solver_operator_annulus_second_order():
+    """Issue-3 grade: the solver's flow rate with a sub-cell annulus converges at second order,
+    independent of where a falls in its cell."""
+    e = annulus_errors(None)
+    worst = np.abs(e).max(axis=1)
+    assert np.all(orders(worst) > 1.9) and worst[-1] < 2e-3, worst

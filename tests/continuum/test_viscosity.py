@@ -30,7 +30,7 @@ def test_switch_band_and_bulk_average():
     p = np.full((n_z, n_r), 1000.0)
     gd = np.full((n_z, n_r), 2.0)
     vol = np.ones((n_z, n_r))
-    mu_g, mu_b, flowing, mean = pseudo_viscosity(params, tc, 1.0, phi, vol, p, gd)
+    mu_g, mu_b, flowing, mean, _ = pseudo_viscosity(params, tc, 1.0, phi, vol, p, gd)
     dp = 1000.0 * np.sin(PHI_R) / (0.66 * np.sqrt(4.0 + 0.01))
     assert np.all(flowing[:, :2]) and not flowing[:, 2:].any()
     assert np.allclose(mu_g[:, :2], dp)
@@ -41,7 +41,7 @@ def test_switch_band_and_bulk_average():
     assert np.allclose(mu_g[:, 4:], 1e6)
     assert np.allclose(mu_b, phi * mu_g + (1 - phi) * 1e-5)
     # at t >= every T_c everything flows
-    _, _, flowing, _ = pseudo_viscosity(params, tc, 8.0, phi, vol, p, gd)
+    _, _, flowing, _, _ = pseudo_viscosity(params, tc, 8.0, phi, vol, p, gd)
     assert flowing.all()
 
 
@@ -49,5 +49,39 @@ def test_nothing_flows_before_critical_time():
     params = ViscosityParams(PHI_R)
     tc = np.full((2, 2), 3.0)
     one = np.ones((2, 2))
-    mu_g, _, flowing, mean = pseudo_viscosity(params, tc, 2.9, 0.66 * one, one, one, one)
+    mu_g, _, flowing, mean, _ = pseudo_viscosity(params, tc, 2.9, 0.66 * one, one, one, one)
     assert not flowing.any() and np.all(mu_g == 1e6) and mean == 1e6
+
+
+def test_partly_flowing_cells_blend_harmonically_and_the_band_stays_monotone():
+    """A flowing fraction f in (0, 1): 1/mu = f/mu_fl + (1 - f)/mu_max; flowing mask f > 0; the
+    band cell next to a cell with tiny f is at least as stiff as that cell."""
+    from continuum.flowing_fraction import SubcellCriticalTime
+    params = ViscosityParams(PHI_R, band_cells=1)
+    n_z, n_r = 2, 5
+    f = np.array([1.0, 0.5, 1e-5, 0.0, 0.0])
+    # two samples per cell: T_c = 0 with weight f, inf with weight 1 - f
+    times = np.tile(np.array([0.0, np.inf]), (n_z, n_r, 1))
+    cum = np.stack([np.tile(f, (n_z, 1)), np.ones((n_z, n_r))], axis=2)
+    tc = SubcellCriticalTime(times, cum, times[..., 0].copy())
+    phi = np.full((n_z, n_r), 0.66)
+    p = np.full((n_z, n_r), 1000.0)
+    gd = np.full((n_z, n_r), 2.0)
+    vol = np.ones((n_z, n_r))
+    mu_g, _, flowing, mean, frac = pseudo_viscosity(params, tc, 1.0, phi, vol, p, gd)
+    dp = 1000.0 * np.sin(PHI_R) / (0.66 * np.sqrt(4.0 + 0.01))
+    assert np.allclose(frac, f[None, :])
+    assert np.array_equal(flowing, np.tile(f > 0, (n_z, 1)))
+    assert np.allclose(mu_g[:, :3], 1.0 / (f[:3] / dp + (1 - f[:3]) / 1e6), rtol=1e-12)
+    assert mean == pytest.approx(dp)          # mean of the Drucker-Prager value, weights f phi V
+    linear = dp + 0.5 * (1e6 - dp)
+    assert mu_g[0, 2] > linear                 # f = 1e-5: stiffer than the linear band value
+    assert np.allclose(mu_g[:, 3], mu_g[:, 2])  # band: monotone outwards
+    assert np.allclose(mu_g[:, 4], 1e6)
+    # a fraction reached in time: T_c samples 0 and 2 s of equal weight
+    times2 = np.tile(np.array([0.0, 2.0]), (1, 1, 1))
+    cum2 = np.array([[[0.5, 1.0]]])
+    tc2 = SubcellCriticalTime(times2, cum2, times2[..., 0].copy())
+    one = np.ones((1, 1))
+    for t, expected in ((-1.0, 0.0), (1.0, 0.5), (2.0, 1.0)):
+        assert pseudo_viscosity(params, tc2, t, 0.66 * one, one, one, one)[4][0, 0] == expected
