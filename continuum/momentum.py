@@ -94,9 +94,13 @@ API:
     dt_next = solver.max_time_step()   # transport CFL, capped at max_step (1e-3 s default)
 F_r (n_z, n_r+1) and F_z (n_z+1, n_r) are face volume fluxes in m^3/s, positive along +r / +z,
 F_z[0] the outlet flux (negative, out), F_z[n_z] the flux through the open top (negative while
-air enters). They are what `continuum.advection` takes. `critical_time` is T_c at the cell
-centroids (s, `StagnantZoneModel.critical_time(grid.r_centroid, grid.z_centroid)`, inf for
-"never flows"). Divergence (NaN, phi out of [0, phi_max], a growing linear residual or a flux
+air enters). They are what `continuum.advection` takes. `critical_time` is the stagnant-zone
+model's T_c field: sub-cell samples (`flowing_fraction.SubcellCriticalTime`, built by
+`viscosity.critical_time_field`), from which each cell's flowing fraction f(t) sets its
+viscosity (`continuum.viscosity`), or one T_c per cell, (n_z, n_r) s, the whole-cell switch
+(inf for "never flows"). `solver.critical_time` is the onset time of each cell, (n_z, n_r) s,
+from which f > 0, and stats["flowing"] the cells with f > 0 at t + dt; `flowing_fraction` holds
+the f of the factorised matrix. Divergence (NaN, phi out of [0, phi_max], a growing linear residual or a flux
 imbalance) raises `MomentumDivergence` naming the time, the cell and the quantity.
 """
 
@@ -109,7 +113,9 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu
 
 from continuum import momentum_kernels as mk
+from continuum import momentum_step_kernels as sk
 from continuum.stagnant import GRAVITY, free_fall_flow_rate
+from continuum.flowing_fraction import SubcellCriticalTime
 from continuum.viscosity import pseudo_viscosity
 
 LINEAR_RESIDUAL_LIMIT = 1e-8     # relative residual of the coupled solve
@@ -148,7 +154,7 @@ class MomentumSolver:
     """Coupled implicit momentum-continuity solver on an AxiGrid (see the module docstring).
 
     grid: AxiGrid; solid_density rho_s (kg/m^3); viscosity: ViscosityParams; critical_time:
-    (n_z, n_r) T_c at centroids (s); flow_rate: outlet Q (m^3/s, 0 closes it); air_density
+    a SubcellCriticalTime or (n_z, n_r) T_c per cell (s); flow_rate: outlet Q (m^3/s, 0 closes it); air_density
     (kg/m^3); gravity (m/s^2); max_step: largest dt (s); cfl: transport Courant number;
     viscosity_interval: steps between viscosity updates (and LU factorisations);
     viscosity_relaxation: weight w of the new Drucker-Prager value; initial_pressure: (n_z, n_r) Pa, the
@@ -165,7 +171,7 @@ class MomentumSolver:
         self.rho_s = float(solid_density)
         self.rho_air = float(air_density)
         self.params = viscosity
-        self.critical_time = np.ascontiguousarray(critical_time, dtype=float)
+        self.use_critical_time(critical_time)
         self.gravity = float(gravity)
         self.max_step = float(max_step)
         self.cfl = float(cfl)
@@ -214,6 +220,7 @@ class MomentumSolver:
         self.mu_gran = None
         self.mu_b = None
         self.mu_mean = float(viscosity.mu_max)
+        self.flowing_fraction = np.zeros(grid.shape)
         self._matrix = None
         self._mu_fact = None
         self._rho_fact = None
@@ -224,13 +231,23 @@ class MomentumSolver:
         self.n_factorisations = 0
 
     # -- pieces ---------------------------------------------------------------------------------
+    def use_critical_time(self, critical_time):
+        """Set the T_c field (a SubcellCriticalTime or one T_c per cell, s) before the first step."""
+        if isinstance(critical_time, SubcellCriticalTime):
+            self._tc = critical_time
+            self.critical_time = critical_time.onset
+        else:
+            self.critical_time = np.ascontiguousarray(critical_time, dtype=float)
+            self._tc = self.critical_time
+
     def density(self, phi):
         """Bulk density rho_b (kg/m^3), paper eq 2a."""
-        return phi * self.rho_s + (1.0 - phi) * self.rho_air
+        return sk.bulk_density(np.asarray(phi, dtype=float), self.rho_s, self.rho_air)
 
     def viscosity(self, phi, t):
-        """(mu_gran, mu_b, flowing mask, mean flowing mu) from the current p and strain rate."""
-        return pseudo_viscosity(self.params, self.critical_time, t, phi, self.grid.volume,
+        """(mu_gran, mu_b, flowing mask, mean flowing mu, flowing fraction) from the current p
+        and strain rate."""
+        return pseudo_viscosity(self.params, self._tc, t, phi, self.grid.volume,
                                 self.p, self.gamma_dot)
 
     def max_time_step(self):
@@ -284,15 +301,16 @@ class MomentumSolver:
             raise MomentumDivergence(f"singular momentum matrix (LAPACK dgbtrf info = {info})")
         self._lub, self._piv = lub, piv
 
-    def _solve(self, b):
-        """y with (S A S) y = b, and the relative residual of the scaled system."""
+    def _solve(self, rhs):
+        """y with (S A S) y = S rhs (S = diag(scale)), and the relative residual of the scaled
+        system."""
         if self.linear_solver in ("auto", "banded"):
-            pb = b[self._perm]
-            z, info = dgbtrs(self._lub, self._kl, self._ku, pb, self._piv)
-            y = np.empty_like(b)
-            y[self._perm] = z
+            b, pb = sk.scale_permute(self._scale, rhs, self._perm)
+            z, info = dgbtrs(self._lub, self._kl, self._ku, pb, self._piv, overwrite_b=1)
+            y = sk.unpermute(z, self._perm)
             r = mk.coo_residual(self._pattern[0], self._pattern[1], self._svals, y, b)
             return y, r / max(np.linalg.norm(b), 1e-300)
+        b = self._scale * rhs
         y = self._lu.solve(b)
         return y, np.linalg.norm(self._matrix @ y - b) / max(np.linalg.norm(b), 1e-300)
 
@@ -321,20 +339,19 @@ class MomentumSolver:
         Returns (F_r, F_z, u_r, u_z, p, mu_b, stats)."""
         self._check_fraction(phi, t)
         rho = self.density(phi)
-        flowing = (self.critical_time <= t + dt) & (self.grid.volume > 0.0)
+        flowing, onset_changed = sk.onset_mask(self.critical_time, self.grid.volume, t + dt,
+                                               self._flowing_fact)
         refactor = (self._dt_fact is None or dt != self._dt_fact
-                    or self._steps_since_factor >= self.viscosity_interval
-                    or not np.array_equal(flowing, self._flowing_fact))
+                    or self._steps_since_factor >= self.viscosity_interval or onset_changed)
         if refactor:
             self._update_viscosity(phi, t + dt)
             self._factor(self.mu_b, rho, dt)
             self._flowing_fact = flowing
         g = self.grid
-        ring = self._outlet_factors(phi)
-        self.bottom_flux = ring * self._flux_q
-        self.bottom_speed = ring * self._speed_q
-        self.outlet_speedup = s = float(self.bottom_flux.sum() / self._flux_q.sum()) \
-            if self.flow_rate > 0.0 else 1.0
+        s = self._outlet_factor(phi)
+        self.bottom_flux = s * self._flux_q
+        self.bottom_speed = s * self._speed_q
+        self.outlet_speedup = s
         self.u_z[0] = self.bottom_speed
         boundary = self._rhs_boundary + mk.outlet_rhs(
             g.volume, self.dz, self.uz_id, self.p_id, self.n_unknowns, self._mu_fact,
@@ -342,19 +359,17 @@ class MomentumSolver:
         rhs = mk.momentum_rhs(self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id,
                               self.uz_id, self.n_unknowns, self._rho_fact, rho, dt,
                               self.gravity, self.u_r, self.u_z, self.bottom_speed, boundary)
-        b = self._scale * rhs
-        y, residual = self._solve(b)
-        x = self._scale * y
-        if not np.isfinite(x).all():
+        y, residual = self._solve(rhs)
+        x, bad = sk.scale_checked(self._scale, y)
+        if bad >= 0:
             self._raise_nonfinite(x, t + dt)
         if residual > LINEAR_RESIDUAL_LIMIT:
             raise MomentumDivergence(f"t = {t + dt:.6g} s: relative residual {residual:.3g} of "
                                      "the coupled momentum solve exceeds "
                                      f"{LINEAR_RESIDUAL_LIMIT:g}")
         mk.scatter_solution(x, self.ur_id, self.uz_id, self.p_id, self.u_r, self.u_z, self.p)
-        self.F_r = self.u_r * g.area_r
-        self.F_z = self.u_z * g.area_z
-        self.F_z[0] = self.bottom_flux
+        self.F_r, self.F_z = sk.face_fluxes(self.u_r, self.u_z, g.area_r, g.area_z,
+                                            self.bottom_flux)
         imbalance = self._check_fluxes(t + dt, dt)
         self.gamma_dot = mk.strain_rate(self.u_r, self.u_z, g.r_centroid, g.volume, self.dr,
                                         self.dz, self.bottom_speed)
@@ -363,20 +378,20 @@ class MomentumSolver:
         stats = {"dt": dt, "refactored": refactor, "outlet_speedup": s, "n_factorisations": self.n_factorisations,
                  "linear_residual": residual, "flux_imbalance": imbalance,
                  "mu_flowing_mean": self.mu_mean, "n_flowing": int(flowing.sum()),
-                 "flowing": flowing, "mu_gran": self.mu_gran}
+                 "flowing": flowing, "flowing_fraction": self.flowing_fraction,
+                 "mu_gran": self.mu_gran}
         return self.F_r, self.F_z, self.u_r, self.u_z, self.p, self.mu_b, stats
 
-    def _outlet_factors(self, phi):
-        """Per-ring factors of the outlet speed over Q / A_out for the solids fraction phi
-        (module docstring, `outlet_control`): s in every ring."""
-        n = len(self._flux_q)
+    def _outlet_factor(self, phi):
+        """Factor s of the outlet speed over Q / A_out for the solids fraction phi (module
+        docstring, `outlet_control`), the same in every ring."""
         if self.outlet_control == "bulk" or self.flow_rate == 0.0:
-            return np.ones(n)
+            return 1.0
         solids = float(np.dot(-self._flux_q, phi[0]))      # solids outflow at s = 1, m^3/s
         target = self.outlet_packing * self.flow_rate
         if solids * self.max_outlet_speedup <= target:
-            return np.full(n, self.max_outlet_speedup)
-        return np.full(n, min(max(target / solids, 1.0), self.max_outlet_speedup))
+            return self.max_outlet_speedup
+        return min(max(target / solids, 1.0), self.max_outlet_speedup)
 
     def _update_viscosity(self, phi, t):
         """New mu_gran from the Drucker-Prager law at the current p and strain rate, relaxed
@@ -385,7 +400,7 @@ class MomentumSolver:
         lagged plastic law (stress independent of rate) oscillates from one update to the next.
         With relax_onset, cells that have just started flowing relax from their previous value
         too."""
-        mu_gran, _, flowing, _ = self.viscosity(phi, t)
+        mu_gran, _, flowing, _, fraction = self.viscosity(phi, t)
         if self.mu_gran is not None:
             keep = flowing if self.relax_onset else flowing & self._flowing_fact
             w = self.viscosity_relaxation
@@ -393,7 +408,8 @@ class MomentumSolver:
                                             + w * np.log(mu_gran)), mu_gran)
         self.mu_gran = mu_gran
         self.mu_b = phi * mu_gran + (1.0 - phi) * self.params.mu_air
-        weight = np.where(flowing, phi * self.grid.volume, 0.0)
+        self.flowing_fraction = fraction
+        weight = np.where(flowing, fraction * phi * self.grid.volume, 0.0)
         self.mu_mean = (float((weight * mu_gran).sum() / weight.sum()) if weight.sum() > 0
                         else self.params.mu_max)
 
@@ -403,9 +419,10 @@ class MomentumSolver:
 
     # -- failure ----------------------------------------------------------------------------------
     def _check_fraction(self, phi, t):
-        bad = (phi < -1e-12) | (phi > self.params.max_packing * (1 + 1e-9)) | ~np.isfinite(phi)
-        if bad.any():
-            j, i = np.argwhere(bad)[0]
+        k = sk.first_bad_fraction(np.ascontiguousarray(phi, dtype=float),
+                                  self.params.max_packing * (1 + 1e-9))
+        if k >= 0:
+            j, i = np.unravel_index(k, phi.shape)
             raise MomentumDivergence(f"t = {t:.6g} s: solids fraction phi = {phi[j, i]!r} out of "
                                      f"[0, {self.params.max_packing}] in cell (j={j}, i={i})")
 
@@ -421,12 +438,8 @@ class MomentumSolver:
     def _check_fluxes(self, t, dt):
         """Largest |net volume flux| dt / volume over open cells: the spurious change of a cell's
         filled fraction per step. Raises above DIVERGENCE_LIMIT."""
-        net = (self.F_r[:, 1:] - self.F_r[:, :-1] + self.F_z[1:] - self.F_z[:-1])
-        vol = self.grid.volume
-        rel = np.where(vol > 0.0, np.abs(net) * dt / np.where(vol > 0.0, vol, 1.0), 0.0)
-        worst = float(rel.max())
+        worst, j, i, net = sk.flux_imbalance(self.F_r, self.F_z, self.grid.volume, dt)
         if worst > DIVERGENCE_LIMIT or not np.isfinite(worst):
-            j, i = np.unravel_index(np.argmax(rel), rel.shape)
-            raise MomentumDivergence(f"t = {t:.6g} s: net volume flux {net[j, i]:.3g} m^3/s in "
+            raise MomentumDivergence(f"t = {t:.6g} s: net volume flux {net:.3g} m^3/s in "
                                      f"cell (j={j}, i={i}) (|net| dt / V = {worst:.3g})")
         return worst
