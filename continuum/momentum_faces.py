@@ -5,10 +5,11 @@ is missing; inside value leaving through the outlet or the open top, zero enteri
 with scalar indexing.
 
 Why a second implementation: `advection.composition_faces_into` passes array views
-c[:, j, u] to its pointwise helper, and numba builds four view structs per face; on the
-momentum closure's meshes that cost dominates its transport step (scene 6.2 state: 59 of the
-111 us of a step went to the face values of phi alone). This one does the same arithmetic in
-the same order, so it returns bitwise the same face values (tested against the original).
+c[:, j, u] to a pointwise helper, and numba builds four view structs per face; on the momentum
+closure's meshes those face values were most of its transport step (scene 6.3 state, phi:
+84 us per call against 30 us here; 3 species: 139 against 48 us). This one does the same
+arithmetic in the same order, so it returns bitwise the same face values (tested against the
+original).
 """
 
 import numpy as np
@@ -17,22 +18,12 @@ from numba import njit
 from continuum.advection import van_leer
 
 
-@njit(cache=True, inline="always")
-def _face(c, out, k_n, a_j, a_i, u_j, u_i, d_j, d_i, uu_j, uu_i, has_uu, o_j, o_i):
-    psi = 2.0
-    for k in range(k_n):
-        cu = c[k, u_j, u_i]
-        psi = min(psi, van_leer(cu - c[k, uu_j, uu_i], c[k, d_j, d_i] - cu) if has_uu else 0.0)
-    for k in range(k_n):
-        cu = c[k, u_j, u_i]
-        out[k, o_j, o_i] = cu + 0.5 * psi * (c[k, d_j, d_i] - cu)
-
-
 @njit(cache=True)
 def limited_faces_into(c, open_cell, F_r, F_z, c_r, c_z):
     """Face values of c[k, j, i] for the fluxes F_r (n_z, n_r + 1), F_z (n_z + 1, n_r) into
     c_r (k, n_z, n_r + 1), c_z (k, n_z + 1, n_r) (overwritten; zero where F = 0): bitwise
-    `advection.composition_faces_into`."""
+    `advection.composition_faces_into`. Written out in one loop nest (a pointwise helper, even
+    inlined, ran 3x slower)."""
     n_k, n_z, n_r = c.shape
     c_r[:] = 0.0
     c_z[:] = 0.0
@@ -45,8 +36,15 @@ def limited_faces_into(c, open_cell, F_r, F_z, c_r, c_z):
                 u, d, uu = i - 1, i, i - 2
             else:
                 u, d, uu = i, i - 1, i + 1
-            has_uu = 0 <= uu < n_r and open_cell[j, uu]
-            _face(c, c_r, n_k, j, i, j, u, j, d, j, uu if has_uu else u, has_uu, j, i)
+            psi = 0.0                                   # first order without the UU cell
+            if 0 <= uu < n_r and open_cell[j, uu]:
+                psi = 2.0
+                for k in range(n_k):
+                    cu = c[k, j, u]
+                    psi = min(psi, van_leer(cu - c[k, j, uu], c[k, j, d] - cu))
+            for k in range(n_k):
+                cu = c[k, j, u]
+                c_r[k, j, i] = cu + 0.5 * psi * (c[k, j, d] - cu)
     for j in range(n_z + 1):
         for i in range(n_r):
             f = F_z[j, i]
@@ -63,8 +61,15 @@ def limited_faces_into(c, open_cell, F_r, F_z, c_r, c_z):
                 u, d, uu = j - 1, j, j - 2
             else:
                 u, d, uu = j, j - 1, j + 1
-            has_uu = 0 <= uu < n_z and open_cell[uu, i]
-            _face(c, c_z, n_k, j, i, u, i, d, i, uu if has_uu else u, i, has_uu, j, i)
+            psi = 0.0
+            if 0 <= uu < n_z and open_cell[uu, i]:
+                psi = 2.0
+                for k in range(n_k):
+                    cu = c[k, u, i]
+                    psi = min(psi, van_leer(cu - c[k, uu, i], c[k, d, i] - cu))
+            for k in range(n_k):
+                cu = c[k, u, i]
+                c_z[k, j, i] = cu + 0.5 * psi * (c[k, d, i] - cu)
 
 
 @njit(cache=True)
