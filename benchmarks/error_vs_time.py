@@ -5,7 +5,10 @@ the tables the other benchmarks wrote (issue #7 item 1).
   finest mesh of the ladder (the finest itself has no error and is left out);
 - time-step settings (`time_step.csv`): default, smaller Courant numbers and the paper mode
   (fixed 1e-3 s), error against a finer mesh, so the point shows what the step setting adds to
-  the mesh error at its cost.
+  the mesh error at its cost;
+- momentum closure (`flow_ladder.csv`, dashed lines, labels "M kx setting"): meshes and step settings (paper
+  mode, the 1e-3 s cap, Courant-limited at 0.5 and 0.25), error against the scene's finest
+  momentum run (which itself has no error and is left out).
 Writes results/benchmarks/error_vs_time.png.
 
     .venv/bin/python benchmarks/error_vs_time.py
@@ -23,6 +26,8 @@ REPO = Path(__file__).resolve().parent.parent
 TABLES = REPO / "results" / "benchmarks"
 OUT = TABLES / "error_vs_time.png"
 LABELS = {"flat_binary_6_2": "6.2 flat binary", "conical_ternary_6_3": "6.3 conical ternary"}
+MOMENTUM_SCENE = {"flat_binary_6_2": "6.2", "conical_ternary_6_3": "6.3"}
+MOMENTUM_MARKERS = {"paper": "P", "default": "D", "courant": "o", "cfl 0.25": "v"}
 
 
 def read(name):
@@ -34,7 +39,7 @@ def read(name):
 
 
 def main():
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig, ax = plt.subplots(figsize=(7.6, 5.4))
     colours = {"flat_binary_6_2": "tab:blue", "conical_ternary_6_3": "tab:orange"}
     for scene, colour in colours.items():
         mesh = [r for r in read("segregation_mesh.csv")
@@ -55,11 +60,26 @@ def main():
             ax.annotate(r["setting"], (float(r["wall_time_median_s"]),
                         float(r["outlet_l2_error_vs_finer_mesh"])), textcoords="offset points",
                         xytext=(4, -10), fontsize=7, color=colour)
+        momentum = [r for r in read("flow_ladder.csv")
+                    if r["scene"] == MOMENTUM_SCENE[scene] and r["outlet_l2_vs_finest"]]
+        for setting, marker in MOMENTUM_MARKERS.items():
+            pts = sorted((int(r["refinement"]), float(r["wall_time_s"]),
+                          float(r["outlet_l2_vs_finest"])) for r in momentum
+                         if r["setting"] == setting)
+            if not pts:
+                continue
+            ax.loglog([p[1] for p in pts], [p[2] for p in pts], marker + "--", color=colour,
+                      ms=6, lw=0.8)
+            for k, wall, err in pts:
+                ax.annotate(f"M {k}x {setting}", (wall, err), textcoords="offset points",
+                            xytext=(4, 2), fontsize=6, color=colour)
     ax.plot([], [], "s", color="grey", mfc="none", label="paper mesh, step settings (open)")
+    for setting, marker in MOMENTUM_MARKERS.items():
+        ax.plot([], [], marker + "--", color="grey", label=f"momentum closure, {setting}")
     ax.plot([], [], "*", color="grey", mfc="none", ms=9, label="paper mode: fixed 1e-3 s step")
-    ax.set_xlabel("wall time of the full discharge with segregation (s, median, compiled)")
+    ax.set_xlabel("wall time of the full discharge with segregation (s, compiled)")
     ax.set_ylabel("L2 error of outlet weight fractions (-)")
-    ax.set_title("Kinematic closure: error against run time")
+    ax.set_title("Error against run time: kinematic (solid) and momentum (dashed, M) closures")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()

@@ -5,8 +5,8 @@ beyond the Courant limit (time.cfl up to 1, a forced time.max_step_s far above t
 coefficients 100x the paper's, meshes up to 8x, tall-narrow and wide-shallow hoppers, steep and
 shallow cones, an outlet nearly as wide as the hopper (kinematic closure, full discharges); and,
 for the momentum closure, the first seconds of 6.1 and 6.2 with mu_max from 1e3 to 1e9 Pa s, a
-step 10x the paper's or only Courant-limited, coefficients 100x, a 2x mesh. A case passes when it
-either
+step 10x the paper's or only Courant-limited, coefficients 100x, a 2x mesh, and full discharges
+of 6.1, 6.2 (and, long, 6.3) at the Courant-limited step. A case passes when it either
 
 - runs the full discharge with bounded fields: every species volume >= -1e-13 of the largest
   cell (round-off), compositions in [0, 1] (to 1e-12) in every cell holding more than 1e-9 of
@@ -24,6 +24,7 @@ results/benchmarks/stress.csv and stress.md with outcome, conservation error, sm
 volume, steps, step limits and wall time, and versions, CPU, threads and date.
 
     .venv/bin/python benchmarks/stress_matrix.py [--only NAME ...] [--skip-long]
+(with --only or --skip-long the stored rows of the cases not run are kept.)
 """
 
 import argparse
@@ -50,7 +51,8 @@ from benchmarks.environment import environment, write_table
 OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
 OUT_MD = REPO / "results" / "benchmarks" / "stress.md"
 CONSERVATION_TOL = 1e-10     # relative, per species
-NEGATIVE_TOL = 1e-13         # of the largest cell volume (the solver's positivity tolerance)
+NEGATIVE_TOL = 1e-13         # of the largest cell volume (the solver's own check is per cell,
+                             # 1e-13 of its volume plus its throughput in the step)
 HOLDS_MATERIAL = 1e-9        # material fraction above which a cell's composition is checked
 GAIN_TOL = 1e-9              # of the largest cell: material a cell may gain over its fill (drift)
 
@@ -117,6 +119,17 @@ CASES += [
     ("6.2 momentum, coefficients x100, 5 s", B62, {**MOMENTUM, **times100(P62), "time.end_time_s": 5.0}, False),
     ("6.2 momentum, mu_max 1e9 Pa s, 5 s", B62,
      {**MOMENTUM, "physics.mu_max_Pa_s": 1e9, "time.end_time_s": 5.0}, False),
+    # full discharges at the Courant-limited step (the scene asks for it: time.max_step_s 1)
+    ("6.1 momentum, Courant-limited (max_step 1 s), full discharge", C61,
+     {**MOMENTUM, "time.max_step_s": 1.0}, False),
+    ("6.2 momentum, Courant-limited (max_step 1 s), full discharge", B62,
+     {**MOMENTUM, "time.max_step_s": 1.0}, False),
+    ("6.2 momentum, Courant-limited, cfl 0.25, full discharge", B62,
+     {**MOMENTUM, "time.max_step_s": 1.0, "momentum.cfl": 0.25}, False),
+    ("6.2 momentum, Courant-limited, coefficients x100, full discharge", B62,
+     {**MOMENTUM, **times100(P62), "time.max_step_s": 1.0}, False),
+    ("6.3 momentum, Courant-limited (max_step 1 s), full discharge", B63,
+     {**MOMENTUM, "time.max_step_s": 1.0}, True),
 ]
 
 
@@ -206,6 +219,28 @@ def markdown(rows, env):
     return "\n".join(lines) + "\n"
 
 
+def merge_rows(rows):
+    """The stored rows with those of this run replacing theirs (same case name), in CASES
+    order; stored numbers come back as floats."""
+    import csv
+    stored = {}
+    if OUT_CSV.exists():
+        with open(OUT_CSV, newline="") as f:
+            for r in csv.DictReader(f):
+                for k, v in r.items():
+                    try:
+                        r[k] = float(v) if k != "steps" or v == "" else int(v)
+                    except (TypeError, ValueError):
+                        pass
+                stored[r["case"]] = r
+    for r in rows:
+        stored[r["case"]] = r
+    order = {name: n for n, (name, *_) in enumerate(CASES)}
+    merged = sorted(stored.values(), key=lambda r: order.get(r["case"], len(order)))
+    columns = list(rows[0]) if rows else list(merged[0])
+    return [{c: r.get(c, "") for c in columns} for r in merged]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="+", help="run only the cases whose name starts with one of these")
@@ -223,6 +258,8 @@ def main():
         rows.append(row)
         print({k: row[k] for k in ("case", "outcome", "message", "conservation_error", "steps", "wall_time_s")},
               flush=True)
+    if args.only or args.skip_long:                 # keep the rows of the cases not run
+        rows = merge_rows(rows)
     write_table(OUT_CSV, rows)
     OUT_MD.write_text(markdown(rows, env))
     bad = [r["case"] for r in rows if r["outcome"] == "FAILED"]
