@@ -6,6 +6,7 @@ and in a short momentum run of scene 6.2 the avalanche runs and keeps the balanc
 
 import numpy as np
 import pytest
+from numba import njit
 
 from continuum.case import load_case
 from continuum.geometry import FillSurface, Hopper
@@ -161,3 +162,162 @@ def test_momentum_run_with_avalanche_keeps_balances():
         "physics.flow_closure": "momentum", "momentum.avalanche": False}),
         grid, model, scene_coefficients(case), 2.0)
     assert off.stats["avalanche_moved_m3"] == 0.0 and not off.stats["avalanche"]
+
+
+# -- the whole-column implementation the kernel replaced, kept as the reference of its results --
+@njit
+def _ref_height(phi, volume, z_faces, dz, packing, i):
+    n_z = phi.shape[0]
+    total = 0.0
+    for j in range(n_z):
+        total += phi[j, i] * volume[j, i] / packing
+    first, last = -1, -1
+    for j in range(n_z):
+        if volume[j, i] > 0.0:
+            if first < 0:
+                first = j
+            last = j
+    if first < 0:
+        return np.inf, 0.0
+    left = total
+    for j in range(first, n_z):
+        v = volume[j, i]
+        if v <= 0.0:
+            continue
+        if left < v or j == last:
+            return z_faces[j] + dz * left / v, v / dz
+        left -= v
+    return z_faces[last + 1], volume[last, i] / dz
+
+
+@njit
+def _ref_transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x, z_limit):
+    n_k, n_z, n_r = m.shape
+    land = 0
+    for j in range(n_z - 1, -1, -1):
+        if volume[j, receiver] > 0.0 and phi[j, receiver] >= (1.0 - 1e-9) * packing:
+            land = j + 1
+            break
+    room = 0.0
+    for j in range(land, n_z):
+        if volume[j, receiver] > 0.0 and z_faces[j] < z_limit:
+            room += max(packing - phi[j, receiver], 0.0) * volume[j, receiver]
+    avail = 0.0
+    for j in range(n_z - 1, -1, -1):
+        if volume[j, donor] <= 0.0 or phi[j, donor] <= 0.0:
+            continue
+        if not movable[j, donor]:
+            break
+        avail += phi[j, donor] * volume[j, donor]
+    g = min(x, room, avail)
+    if g <= 0.0:
+        return 0.0
+    taken = np.zeros(n_k)
+    left = g
+    for j in range(n_z - 1, -1, -1):
+        if left <= 0.0:
+            break
+        v = volume[j, donor]
+        if v <= 0.0 or phi[j, donor] <= 0.0:
+            continue
+        if not movable[j, donor]:
+            break
+        have = phi[j, donor] * v
+        if have <= left:
+            for k in range(n_k):
+                taken[k] += m[k, j, donor]
+                m[k, j, donor] = 0.0
+            phi[j, donor] = 0.0
+            left -= have
+        else:
+            frac = left / have
+            for k in range(n_k):
+                dm = m[k, j, donor] * frac
+                taken[k] += dm
+                m[k, j, donor] -= dm
+            phi[j, donor] -= left / v
+            left = 0.0
+    moved = g - max(left, 0.0)
+    put = moved
+    for j in range(land, n_z):
+        if put <= 0.0:
+            break
+        v = volume[j, receiver]
+        if v <= 0.0 or z_faces[j] >= z_limit:
+            continue
+        space = max(packing - phi[j, receiver], 0.0) * v
+        if space <= 0.0:
+            continue
+        y = min(space, put)
+        for k in range(n_k):
+            m[k, j, receiver] += taken[k] * (y / moved)
+        phi[j, receiver] = min(phi[j, receiver] + y / v, packing) if y < space else packing
+        put -= y
+    return moved
+
+
+@njit
+def _ref_avalanche(phi, m, volume, z_faces, dz, dr, movable, packing, tan_repose, tolerance,
+                   max_sweeps):
+    n_z, n_r = phi.shape
+    H, A = np.empty(n_r), np.empty(n_r)
+    for i in range(n_r):
+        H[i], A[i] = _ref_height(phi, volume, z_faces, dz, packing, i)
+    drop = tan_repose * dr
+    moved, sweeps = 0.0, 0
+    for s in range(max_sweeps):
+        sweeps += 1
+        changed = False
+        for n in range(n_r - 1):
+            i = n if s % 2 == 0 else n_r - 2 - n
+            a, b = H[i], H[i + 1]
+            if not (np.isfinite(a) and np.isfinite(b)):
+                continue
+            if b - a > drop:
+                donor, receiver, d = i + 1, i, b - a - drop
+            elif a - b > drop:
+                donor, receiver, d = i, i + 1, a - b - drop
+            else:
+                continue
+            if d <= tolerance * dz or A[donor] <= 0.0 or A[receiver] <= 0.0:
+                continue
+            x = packing * d / (1.0 / A[donor] + 1.0 / A[receiver])
+            g = _ref_transfer(phi, m, volume, z_faces, movable, packing, donor, receiver, x,
+                              H[donor])
+            if g > 0.0:
+                moved += g
+                changed = True
+                H[donor], A[donor] = _ref_height(phi, volume, z_faces, dz, packing, donor)
+                H[receiver], A[receiver] = _ref_height(phi, volume, z_faces, dz, packing, receiver)
+        if not changed:
+            break
+    return moved, sweeps
+
+
+@pytest.mark.parametrize("make", [cylinder, cone])
+@pytest.mark.parametrize("sweeps", [0, 10000])
+def test_kernel_matches_the_whole_column_reference_to_round_off(make, sweeps):
+    """The kernel (scans near the surfaces, heights by bisection on running totals) gives the
+    results of the whole-column implementation it replaced to round-off, with the same number
+    of sweeps: craters, held regions, crumbs of material above the surface, sweeps cut short
+    (0: the default 4 n_r) or run to convergence."""
+    grid = make()
+    rng = np.random.default_rng(5)
+    for n in range(12):
+        phi, m = crater(grid, radius=rng.uniform(0.05, 0.2), depth_z=rng.uniform(0.0, 0.4),
+                        seed=n)
+        air = (phi == 0.0) & (grid.volume > 0) & (rng.uniform(size=grid.shape) < 0.1)
+        phi[air] = PACK * 1e-3                       # diluted crumbs in the crater's air
+        c = rng.uniform(size=(m.shape[0],) + grid.shape)
+        m = c / c.sum(axis=0) * (phi * grid.volume / PACK)[None]
+        movable = rng.uniform(size=grid.shape) < (0.8 if n % 2 else 1.0)
+        p1, m1, p2, m2 = phi.copy(), m.copy(), phi.copy(), m.copy()
+        n_sweeps = sweeps or 4 * grid.n_r
+        ref_moved, ref_sweeps = _ref_avalanche(p1, m1, grid.volume, grid.z_faces, grid.dz,
+                                               grid.dr, movable, PACK, TAN, 1e-6, n_sweeps)
+        moved, got_sweeps, _ = avalanche(p2, m2, grid.volume, grid.z_faces, grid.dz, grid.dr,
+                                         movable, PACK, TAN, 1e-6, sweeps)
+        assert got_sweeps == ref_sweeps
+        assert moved == pytest.approx(ref_moved, rel=1e-10, abs=1e-18)
+        assert np.abs(p2 - p1).max() <= 1e-12 * PACK
+        assert np.abs(m2 - m1).max() <= 1e-12 * grid.volume.max()
