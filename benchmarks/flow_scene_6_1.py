@@ -14,7 +14,10 @@ Targets (issue 3): outlet material rate Q +-1% while material remains above the 
 moment the channel reaches the surface to 5 s before the stagnant-zone model's end; also to the
 moment the model's crater apex reaches the outlet plane, 268.8 s of its 276.2 s, after which no
 material is left above the orifice), flowing-zone
-width at 0.47 m within 8% of the stagnant-zone model for t <= 160 s, stagnant speed below 1e-3
+width at 0.47 m within 8% of the stagnant-zone model for t <= 160 s (the speed threshold 1e-3
+of the outlet speed on the rows' speeds interpolated to 0.47 m; also recorded: at 1e-2, with
+each row's width interpolated instead ("width_rows"), and the widths of the flowing mask and of
+the flowing fraction, `momentum_discharge.flow_diagnostics`), stagnant speed below 1e-3
 of the outlet speed once the channel is open, discharge end within 8% of 250 s, volume balance
 1e-10. The end of discharge is the first time after which the material rate stays below Q / 2.
 """
@@ -107,7 +110,7 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     t_apex = float(np.interp(0.0, model.apex_table[::-1], model.vacated_table[::-1]) / Q)
     above = (t > reach) & (t < t_apex)
     rate_err_above = np.abs(rate[above] / Q - 1.0)
-    cmp_ = (t <= 160.0) & np.isfinite(cols["width_rows_1e-3"]) & np.isfinite(model_width) & (t > reach)
+    cmp_ = (t <= 160.0) & np.isfinite(cols["width_1e-3"]) & np.isfinite(model_width) & (t > reach)
 
     def werr(key):
         e = np.abs(cols[key][cmp_] / model_width[cmp_] - 1.0)
@@ -120,8 +123,8 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     initial = res.initial.sum()
     balance = abs(initial - res.final.sum() - res.outlet_volume.sum()
                   - sum(st["lost_through_top_m3"])) / initial
-    w3, w2, wm = werr("width_rows_1e-3"), werr("width_rows"), werr("width_mask")
-    ws3, ws2, wf = werr("width_1e-3"), werr("width"), werr("width_fraction")
+    w3, w2, wm = werr("width_1e-3"), werr("width"), werr("width_mask")
+    wr3, wr2, wf = werr("width_rows_1e-3"), werr("width_rows"), werr("width_fraction")
     ratio_after = cols["stagnant_ratio"][after]
     summary = {
         "scene": "6.1", "case": str(CASE.relative_to(ROOT)), "mesh": list(grid.shape[::-1]),
@@ -150,11 +153,11 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
         "width_threshold_1e-3_rel_error_max_at_s": w3[2],
         "width_threshold_1e-2_rel_error_max_t_le_160": w2[0],
         "width_threshold_1e-2_rel_error_mean_t_le_160": w2[1],
-        "width_speed_interpolated_1e-3_rel_error_max_t_le_160": ws3[0],
-        "width_speed_interpolated_1e-3_rel_error_mean_t_le_160": ws3[1],
-        "width_speed_interpolated_1e-3_rel_error_max_at_s": ws3[2],
-        "width_speed_interpolated_1e-2_rel_error_max_t_le_160": ws2[0],
-        "width_speed_interpolated_1e-2_rel_error_mean_t_le_160": ws2[1],
+        "width_rows_1e-3_rel_error_max_t_le_160": wr3[0],
+        "width_rows_1e-3_rel_error_mean_t_le_160": wr3[1],
+        "width_rows_1e-3_rel_error_max_at_s": wr3[2],
+        "width_rows_1e-2_rel_error_max_t_le_160": wr2[0],
+        "width_rows_1e-2_rel_error_mean_t_le_160": wr2[1],
         "width_tc_mask_rel_error_max_t_le_160": wm[0],
         "width_flowing_fraction_rel_error_max_t_le_160": wf[0],
         "discharge_end_s": end, "discharge_end_model_s": t_model_end,

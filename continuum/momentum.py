@@ -48,8 +48,13 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
   ~1 s in scene 6.1 (its width at 0.47 m grows ~0.004 m per 0.25 s, a cell is 0.023 m), so the
   whole-cell switch at the centroid is a discretisation event; the geometric relaxation spreads
   it over ~5-10 viscosity updates (0.1-0.2 s at the defaults). Measured on scene 6.1 to 12 s,
-  sampled every 25 steps: band-cell speed peaks after a ring switches 1.87e-3 -> 1.13e-3 of the
-  outlet speed, width error at 0.47 m 10.2% -> 9.3%.
+  sampled every 25 steps, with the whole-cell switch: band-cell speed peaks after a ring
+  switches 1.87e-3 -> 1.13e-3 of the outlet speed, width error at 0.47 m 10.2% -> 9.3%.
+  With the sub-cell T_c samples (the default field of `viscosity.critical_time_field`) a cell
+  starts to flow when its first sample is reached, with f ~ 1/64 and a viscosity near mu_max
+  (harmonic blend), so the onset is gradual in itself; the flowing fraction of the factorised
+  matrix is renewed with the viscosity (every viscosity_interval steps, or at an onset), i.e.
+  lagged by at most 0.02 s, in which the boundary moves ~1/50 of a cell.
 
 Boundary conditions:
 * walls (outer cylinder, cut cone faces of zero open area, bottom outside the outlet): no slip,

@@ -13,18 +13,23 @@ sampled inside the cell, `continuum.flowing_fraction`):
   strain-rate magnitude sqrt(2 D':D') (1/s, D' the deviatoric strain-rate tensor);
 * a cell with 0 < f <= 1 takes the volume-weighted harmonic mean of its two parts,
       1 / mu_gran = f / mu_fl + (1 - f) / mu_max,
-  (f = 1: mu_fl). Why harmonic: the channel boundary is near vertical (at 0.47 m in scene 6.1
-  its slope dr_b/dz is ~0.1), and the shear that matters there is du_z/dr across it. Where the
-  boundary crosses a cell the flowing part (inner, r < r_b) and the stagnant part (outer) carry
-  the same shear stress tau = mu du_z/dr (stress continuity across the interface, r tau is
-  constant over a cell width in steady axial flow) and their velocity drops add: across a cell of
-  width dr, du = tau (f dr / mu_fl + (1 - f) dr / mu_max) = tau dr / mu_gran. They shear in series;
-  the arithmetic mean (parts in parallel, right for shear along an interface that does not cross
-  the flow) would keep the cell stagnant until f ~ 1 - mu_fl/mu_max, i.e. the whole-cell switch
-  again. For an interface normal to the flow (the crater surface, horizontal shear layers) the
-  harmonic mean errs on the fluid side; there the flowing region is the surface layer the
-  avalanche and the flowing law keep moving anyway. tests/continuum/test_momentum_viscous.py
-  checks the choice on Poiseuille flow with a stagnant annulus at a radius inside a cell;
+  (f = 1: mu_fl). Why harmonic: the stagnant-zone boundary is a surface the flow runs along
+  (material does not cross it into the stagnant zone; the boundary itself moves ~1e-2 m/s or
+  less), so the shear is across it. In scene 6.1 at 0.47 m the boundary is near vertical (slope
+  dr_b/dz ~ 0.1) and the shear is du_z/dr. Where it crosses a cell the flowing part (inner,
+  r < r_b) and the stagnant part (outer) carry the same shear stress tau = mu du_z/dr (stress
+  continuity across the interface; r tau is constant over a cell width in steady axial flow)
+  and their velocity drops add: across a cell of width dr, du = tau (f dr / mu_fl + (1 - f) dr /
+  mu_max) = tau dr / mu_gran. They shear in series. The same holds on the crater slope, where
+  the surface layer slides along the repose cone. The arithmetic mean (parts in parallel,
+  right when the interface is parallel to the velocity gradient, i.e. cuts across the shear
+  layers) would keep the cell stagnant until f ~ 1 - mu_fl/mu_max, the whole-cell switch
+  again. Pitfall: the cell value is only half of the discretisation; the face/corner viscosity
+  between two cells has to be a series mean too for the interface to sit at f inside the cell
+  (second order, tests/continuum/test_momentum_viscous.py on Poiseuille flow with a stagnant
+  annulus inside a cell); the solver's corner viscosity is a geometric mean
+  (`momentum_kernels.corner_viscosity`), with which the discrete no-slip line sits near the
+  centre of the last flowing cell and moves with f, first order;
 * transition band: cells with f = 0 within `band_cells` face-neighbour steps of a cell with
   f > 0; in layer k = 1..n (k = 1 touches the flowing region) mu varies linearly from the mean
   flowing value to mu_max, mu = mu_mean + k/(n+1) (mu_max - mu_mean), mu_mean the mean of mu_fl

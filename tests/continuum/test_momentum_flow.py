@@ -12,7 +12,7 @@ from continuum.grid import build_grid
 from continuum.momentum import MomentumDivergence, MomentumSolver, outlet_flow_rate
 from continuum.momentum_discharge import run_discharge, settle_solids
 from continuum.stagnant import StagnantZoneModel
-from continuum.viscosity import ViscosityParams
+from continuum.viscosity import ViscosityParams, critical_time_field
 
 REPOSE = np.radians(34.0)
 RHO_S, PHI_MAX, Q = 900.0, 0.66, 0.98e-3
@@ -25,7 +25,7 @@ def scene_6_1(n_r=7, n_z=20, rim=0.94, flow_rate=Q):
     grid = build_grid(hopper, surface, n_r, n_z + 2)
     if flow_rate > 0:
         model = StagnantZoneModel.build(hopper, surface, REPOSE, 0.005, flow_rate, 0.1)
-        tc = model.critical_time(grid.r_centroid, grid.z_centroid)
+        tc = critical_time_field(model, grid)        # sub-cell samples, the scenes' default
     else:
         model, tc = None, np.full(grid.shape, np.inf)
     solver = MomentumSolver(grid, RHO_S, ViscosityParams(REPOSE, PHI_MAX), tc, flow_rate)
@@ -48,23 +48,44 @@ def test_rest_with_closed_outlet_is_hydrostatic():
     assert np.allclose(p, expected[:, None], rtol=1e-9, atol=1e-9)
 
 
-def test_outlet_flux_divergence_and_stagnant_speed():
+def test_outlet_flux_and_discrete_divergence():
     grid, model, solver, phi = scene_6_1()
     t, dt = 0.0, 1e-3
-    ratios = []
     while t < 4.0:          # the channel reaches the surface at 2.8 s
         F_r, F_z, u_r, u_z, p, mu, stats = solver.step(phi, t, dt)
         t += dt
-        if t > 3.5:
-            speed = solver.cell_speed()
-            stagnant = ~stats["flowing"] & (phi > 0.5 * PHI_MAX)
-            ratios.append(speed[stagnant].max() / solver.outlet_speed)
     assert F_z[0].sum() == pytest.approx(-Q, rel=1e-13)
     net = F_r[:, 1:] - F_r[:, :-1] + F_z[1:] - F_z[:-1]
     assert np.abs(net).max() < 1e-12 * Q
     assert F_z[-1].sum() == pytest.approx(-Q, rel=1e-10)        # air enters at the top
-    assert max(ratios) < 1e-3
     assert stats["linear_residual"] < 1e-10
+    assert stats["flowing"].sum() == np.count_nonzero(solver.flowing_fraction > 0)
+
+
+@pytest.mark.parametrize("subsamples", [0, None], ids=["whole_cell", "sub_cell"])
+@pytest.mark.xfail(strict=True, reason="measured on this 7 x 20 mesh with phi frozen, every step "
+                   "from 1 s after the channel reaches the surface (3.8 s) to 8 s: whole-cell "
+                   "switch 1.70e-3 of the outlet speed at 5.11 s (8% of the steps above 1e-3), "
+                   "sub-cell fraction 1.12e-3 at 7.33 s (0.1%; 1.18e-3 at 3.61 s just before the "
+                   "window); stagnant cells next to an almost full partly flowing cell. On the "
+                   "paper's 14 x 40 mesh it passes (test_scene_6_1_outlet_rate_balance_"
+                   "stagnant_speed_and_end)")
+def test_stagnant_speed_on_a_coarse_mesh(subsamples):
+    """Issue 3: speed in stagnant cells (not flowing, holding material) below 1e-3 of the outlet
+    speed once the channel is open, on half the paper's mesh."""
+    grid, model, solver, phi = scene_6_1()
+    if subsamples == 0:
+        solver.use_critical_time(model.critical_time(grid.r_centroid, grid.z_centroid))
+    t, dt = 0.0, 1e-3
+    start = model.channel_reaches_surface_time + 1.0
+    worst = 0.0
+    while t < 8.0:
+        F_r, F_z, u_r, u_z, p, mu, stats = solver.step(phi, t, dt)
+        t += dt
+        if t > start:
+            stagnant = ~stats["flowing"] & (phi > 0.5 * PHI_MAX)
+            worst = max(worst, solver.cell_speed()[stagnant].max() / solver.outlet_speed)
+    assert worst < 1e-3, worst
 
 
 def test_volume_balance_and_outlet_rate_with_transport():
@@ -189,12 +210,16 @@ def scene_6_1_run():
 
 
 @pytest.mark.slow
-def test_scene_6_1_outlet_rate_balance_and_end():
+def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     """Issue 3 item 6, the parts met: volume conserved to 1e-10; outlet material rate Q within 1%
     at every step from the channel reaching the surface until the stagnant-zone model's crater
     apex reaches the outlet plane (268.8 s: no material left above the orifice; measured 2e-11,
-    the surface avalanche keeps the channel fed, `continuum.momentum_avalanche`); discharge end
-    within 8% of the stagnant-zone model's 276.2 s (measured 274.7 s)."""
+    the surface avalanche keeps the channel fed, `continuum.momentum_avalanche`); speed in
+    stagnant cells (flowing fraction 0, holding material) below 1e-3 of the outlet speed from
+    1 s after the channel reaches the surface (measured 6.2e-4 sampled every 250 steps as here,
+    7.7e-4 every 25 steps, results/benchmarks/flow_scene_6_1_fine25.json: the sub-cell flowing
+    fraction, `continuum.flowing_fraction`); discharge end within 8% of the stagnant-zone
+    model's 276.2 s (measured 276.2 s)."""
     from continuum.momentum_discharge import discharge_end
     case, model, res, t, diag = scene_6_1_run()
     initial = res.initial.sum()
@@ -214,26 +239,28 @@ def test_scene_6_1_outlet_rate_balance_and_end():
     sampled = np.diff(np.concatenate([[0.0], cum[idx]])) / np.diff(np.concatenate([[0.0], times[idx]]))
     end = discharge_end(t, sampled, Q)
     assert abs(end / model.discharge_end_time - 1.0) < 0.08
+    ratio = np.array([x["stagnant_ratio"] for x in diag])
+    assert ratio[t > reach + 1.0].max() < 1e-3
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): outlet "
-                   "rate falls below Q after 270.5 s, inside the 5 s-before-the-model's-end window "
-                   "(the model's crater apex is below the outlet plane from 268.8 s; 17% at 271 s); "
-                   "width error up to 9.3% at 4.5 s (the T_c mask itself: 9.0%); end 274.7 s is "
-                   "+9.9% of the paper's 250 s (the model's own end with Table 1's Q is 276.2 s). "
-                   "Stagnant/outlet speed passes at this sampling (9.5e-4) but not at 25-step "
-                   "sampling (1.13e-3 at 4.6 s, band cells)")
+                   "rate falls below Q after 270.0 s, inside the 5 s-before-the-model's-end window "
+                   "(the model's crater apex is below the outlet plane from 268.8 s; 12% at 271 s); "
+                   "width error up to 18% at 159.7 s (13% with the rows' widths interpolated; "
+                   "within 5% from 5 s to 150 s, 11% at 3.7 s): the 1e-3 threshold sits at twice "
+                   "the stagnant creep next to the channel and the crater slope crosses the 0.47 m "
+                   "rows from 150 s; end 276.2 s is +10.5% of the paper's 250 s (the model's own "
+                   "end with Table 1's Q is 276.2 s)")
 def test_scene_6_1_full_discharge():
-    """Issue 3 item 6 as written: rate to 5 s before the model's end, stagnant speed, width at
-    0.47 m for t <= 160 s, end within 8% of the paper's 250 s."""
+    """Issue 3 item 6 as written: rate to 5 s before the model's end, width at 0.47 m for
+    t <= 160 s, end within 8% of the paper's 250 s (the stagnant speed passes, above)."""
     case, model, res, t, diag = scene_6_1_run()
     t_model = model.discharge_end_time
     reach = model.channel_reaches_surface_time
     dt = np.diff(np.concatenate([[0.0], res.times]))
     rate = res.outlet_volume.sum(axis=1) / dt
     remains = (res.times > reach) & (res.times < t_model - 5.0)
-    ratio = np.array([x["stagnant_ratio"] for x in diag])
     width = np.array([x["width_1e-3"] for x in diag])
     model_w = model.level_width(0.47, t)
     cmp_ = (t <= 160) & (t > reach) & np.isfinite(width) & np.isfinite(model_w)
@@ -244,7 +271,6 @@ def test_scene_6_1_full_discharge():
     sampled = np.diff(np.concatenate([[0.0], cum[idx]])) / np.diff(np.concatenate([[0.0], times[idx]]))
     checks = {
         "rate": bool(np.allclose(rate[remains], Q, rtol=1e-2)),
-        "stagnant": bool(ratio[t > reach + 1.0].max() < 1e-3),
         "width": bool(np.all(np.abs(width[cmp_] / model_w[cmp_] - 1) < 0.08)),
         "end_vs_paper": bool(abs(discharge_end(t, sampled, Q) / 250.0 - 1.0) < 0.08),
     }
