@@ -219,7 +219,11 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     1 s after the channel reaches the surface (measured 6.2e-4 sampled every 250 steps as here,
     7.7e-4 every 25 steps, results/benchmarks/flow_scene_6_1_fine25.json: the sub-cell flowing
     fraction, `continuum.flowing_fraction`); discharge end within 8% of the stagnant-zone
-    model's 276.2 s (measured 276.2 s)."""
+    model's 276.2 s (measured 276.2 s). Also: the flowing region the solver's viscosity uses
+    (the flowing fraction f of the sub-cell T_c samples) has the model's width at 0.47 m within
+    8% for t <= 160 s (measured 2.5%; the whole-cell switch at the centroid: 9.0%). That is the
+    stagnant boundary as the paper's solver draws it (its Fig 8, from the T_c switch), not the
+    velocity-defined width, which misses (test_scene_6_1_full_discharge)."""
     from continuum.momentum_discharge import discharge_end
     case, model, res, t, diag = scene_6_1_run()
     initial = res.initial.sum()
@@ -241,16 +245,23 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     assert abs(end / model.discharge_end_time - 1.0) < 0.08
     ratio = np.array([x["stagnant_ratio"] for x in diag])
     assert ratio[t > reach + 1.0].max() < 1e-3
+    wf = np.array([x["width_fraction"] for x in diag])
+    model_w = model.level_width(0.47, t)
+    cmp_ = (t <= 160) & (t > reach) & np.isfinite(wf) & np.isfinite(model_w)
+    assert cmp_.sum() > 100
+    assert np.all(np.abs(wf[cmp_] / model_w[cmp_] - 1) < 0.08)
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): outlet "
                    "rate falls below Q after 270.0 s, inside the 5 s-before-the-model's-end window "
                    "(the model's crater apex is below the outlet plane from 268.8 s; 12% at 271 s); "
-                   "width error up to 18% at 159.7 s (13% with the rows' widths interpolated; "
-                   "within 5% from 5 s to 150 s, 11% at 3.7 s): the 1e-3 threshold sits at twice "
-                   "the stagnant creep next to the channel and the crater slope crosses the 0.47 m "
-                   "rows from 150 s; end 276.2 s is +10.5% of the paper's 250 s (the model's own "
+                   "velocity-defined width error up to 18% at 159.7 s (13% with the rows' widths "
+                   "interpolated; 8.3% in 5-150 s, 11% at 3.7 s; whole-cell switch: 9.3%): the "
+                   "cell-centred speed of a partly flowing cell counts the whole cell as moving (at "
+                   "3.7 s the 1e-3 threshold is 2x the creep of the next stagnant cell; from 157 s "
+                   "the crater slope crosses the upper 0.47 m row and its partly flowing surface "
+                   "cells slide at 6e-2 of the outlet speed); end 276.2 s is +10.5% of the paper's 250 s (the model's own "
                    "end with Table 1's Q is 276.2 s)")
 def test_scene_6_1_full_discharge():
     """Issue 3 item 6 as written: rate to 5 s before the model's end, width at 0.47 m for
