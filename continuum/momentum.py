@@ -310,11 +310,11 @@ class MomentumSolver:
         """y with (S A S) y = S rhs (S = diag(scale)), and the relative residual of the scaled
         system."""
         if self.linear_solver in ("auto", "banded"):
-            b, pb = sk.scale_permute(self._scale, rhs, self._perm)
+            b, pb, norm_b = sk.scale_permute(self._scale, rhs, self._perm)
             z, info = dgbtrs(self._lub, self._kl, self._ku, pb, self._piv, overwrite_b=1)
             y = sk.unpermute(z, self._perm)
             r = mk.coo_residual(self._pattern[0], self._pattern[1], self._svals, y, b)
-            return y, r / max(np.linalg.norm(b), 1e-300)
+            return y, r / max(norm_b, 1e-300)
         b = self._scale * rhs
         y = self._lu.solve(b)
         return y, np.linalg.norm(self._matrix @ y - b) / max(np.linalg.norm(b), 1e-300)

@@ -51,15 +51,18 @@ def onset_mask(critical_time, volume, t, previous):
 
 @njit(cache=True)
 def scale_permute(scale, rhs, perm):
-    """b = scale * rhs (the equilibrated right-hand side) and b[perm] (the band LU's order)."""
+    """b = scale * rhs (the equilibrated right-hand side), b[perm] (the band LU's order) and
+    the 2-norm of b."""
     n = rhs.size
     b = np.empty(n)
     pb = np.empty(n)
+    ss = 0.0
     for k in range(n):
         b[k] = scale[k] * rhs[k]
+        ss += b[k] * b[k]
     for k in range(n):
         pb[k] = b[perm[k]]
-    return b, pb
+    return b, pb, np.sqrt(ss)
 
 
 @njit(cache=True)
