@@ -27,7 +27,9 @@ else that single run: column wall_time_stat), steps, median step, factorisations
   sqrt(mean_t sum_k (w_k - w_k,ref)^2), against the scene's finest run (highest refinement,
   smallest step of those run), against the paper mode on the same mesh (the step error), and
   against the next finer mesh at the same setting, with the observed order
-  p = log2(e_h / e_h/2) where three meshes exist;
+  p = log2(e_h / e_h/2) where three meshes exist; the first two also over the discharge only
+  (intervals ending before both runs' discharge end, "_discharging": the trickle after the end
+  carries a few crumbs whose weight fractions dominate the full-window norm);
 - volume and species conservation (initial = inside + outlet + lost through the top), the
   solids balance and the largest phi-species deviation removed per step.
 Every row records the commit (with "+dirty" when tracked files differ from it), a hash of the
@@ -188,17 +190,27 @@ def measure(scene, refine, setting, version, env):
 
 
 ERROR_COLUMNS = ["outlet_l2_vs_finest", "finest_run", "outlet_l2_vs_paper_mode_same_mesh",
-                 "outlet_l2_diff_vs_next_finer", "observed_order"]
+                 "outlet_l2_diff_vs_next_finer", "observed_order",
+                 "outlet_l2_vs_finest_discharging", "outlet_l2_vs_paper_mode_discharging"]
+
+
+def l2_discharging(a, b, edges, end_a, end_b):
+    """L2 over the intervals ending before both runs' discharge end: without the trickle after
+    it, whose weight fractions are those of a few crumbs."""
+    ok = edges[1:] <= min(float(end_a), float(end_b))
+    return l2(a[ok], b[ok])
 
 
 def add_errors(rows):
     """Outlet-curve errors of every row from the stored curves (module docstring)."""
-    curves = {}
+    curves, edges, ends = {}, {}, {}
     for r in rows:
-        path = RAW / f"{point_key(r['scene'], int(r['refinement']), r['setting'])}.npz"
+        k = (r["scene"], int(r["refinement"]), r["setting"])
+        path = RAW / f"{point_key(*k)}.npz"
         if path.exists():
-            w = np.load(path)["w"]
-            curves[(r["scene"], int(r["refinement"]), r["setting"])] = w if w.size else None
+            data = np.load(path)
+            curves[k] = data["w"] if data["w"].size else None
+            edges[k], ends[k] = data["edges"], r["discharge_end_s"]
     for r in rows:
         for c in ERROR_COLUMNS:
             r[c] = ""
@@ -214,10 +226,14 @@ def add_errors(rows):
             w = curves[k]
             if k != finest:
                 r["outlet_l2_vs_finest"] = l2(w, curves[finest])
+                r["outlet_l2_vs_finest_discharging"] = l2_discharging(
+                    w, curves[finest], edges[k], ends[k], ends[finest])
             r["finest_run"] = f"{finest[1]}x {finest[2]}"
             paper = (scene, k[1], "paper")
             if k[2] != "paper" and curves.get(paper) is not None:
                 r["outlet_l2_vs_paper_mode_same_mesh"] = l2(w, curves[paper])
+                r["outlet_l2_vs_paper_mode_discharging"] = l2_discharging(
+                    w, curves[paper], edges[k], ends[k], ends[paper])
             finer = (scene, 2 * k[1], k[2])
             if curves.get(finer) is not None:
                 r["outlet_l2_diff_vs_next_finer"] = l2(w, curves[finer])
@@ -288,7 +304,8 @@ def markdown():
              "cap, viscosity every 20 steps; courant = time.max_step_s 1 (Courant number 0.5); "
              "cfl 0.25 = the same at Courant number 0.25.", "",
              "| scene | mesh | setting | wall s | steps | median dt s | end s (vs paper, vs model) "
-             "| width err max / mean | L2 vs finest | L2 vs paper mode, same mesh | volume balance |",
+             "| width err max / mean | L2 vs finest: full / discharging | L2 vs paper mode, same "
+             "mesh: full / discharging | volume balance |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         stat = "" if r["wall_time_stat"] == "single run" else " (med 3)"
@@ -298,7 +315,9 @@ def markdown():
             f"{_f(r['discharge_end_s'], '.1f')} ({_f(100 * float(r['end_rel_error_vs_paper']), '+.1f')}%, "
             f"{_f(100 * float(r['end_rel_error_vs_model']), '+.1f')}%) | "
             f"{_f(r['width_rel_error_max'], '.3f')} / {_f(r['width_rel_error_mean'], '.3f')} | "
-            f"{_f(r['outlet_l2_vs_finest'], '.2e')} | {_f(r['outlet_l2_vs_paper_mode_same_mesh'], '.2e')} | "
+            f"{_f(r['outlet_l2_vs_finest'], '.2e')} / {_f(r['outlet_l2_vs_finest_discharging'], '.2e')} | "
+            f"{_f(r['outlet_l2_vs_paper_mode_same_mesh'], '.2e')} / "
+            f"{_f(r['outlet_l2_vs_paper_mode_discharging'], '.2e')} | "
             f"{_f(r['volume_balance_rel_error'], '.1e')} |")
     lines += ["", "Finest run per scene (the L2 reference): " + ", ".join(
         sorted({f"{r['scene']}: {r['finest_run']}" for r in rows if r["finest_run"]})) + ".", ""]
@@ -310,7 +329,10 @@ def markdown():
             continue
         lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: "
                      f"{float(paper['wall_time_s']) / float(r['wall_time_s']):.1f}x "
-                     f"(L2 vs finest {_f(r['outlet_l2_vs_finest'], '.2e')} against "
+                     f"(L2 vs finest over the discharge "
+                     f"{_f(r['outlet_l2_vs_finest_discharging'], '.2e')} against "
+                     f"{_f(paper['outlet_l2_vs_finest_discharging'], '.2e')}, full window "
+                     f"{_f(r['outlet_l2_vs_finest'], '.2e')} against "
                      f"{_f(paper['outlet_l2_vs_finest'], '.2e')}; end {_f(r['discharge_end_s'], '.1f')} "
                      f"against {_f(paper['discharge_end_s'], '.1f')} s; width err max "
                      f"{_f(r['width_rel_error_max'], '.3f')} against {_f(paper['width_rel_error_max'], '.3f')})")
