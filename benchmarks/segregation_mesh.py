@@ -80,14 +80,14 @@ def _rep_material_at(n, apex, full, lo, hi, table):
 
 @njit
 def _rep_setup(n, t_new, M, M_new, dt, tc, tc_face, channel_cell, full, outlet_area, volume, flowing,
-               loss, opening):
-    """kinematic_state (loss, flowing mask, avalanche row and weights) + face_openings."""
+               loss, opening, apex, z_faces):
+    """kinematic_state (loss, flowing mask, avalanche rows and weights) + face_openings."""
     s = 0.0
     for _ in range(n):
         S_total, rows, target, w = kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area,
-                                                   full, volume, loss, flowing)
+                                                   full, volume, loss, flowing, apex, z_faces)
         face_openings(tc_face, t_new, M_new, channel_cell, opening)
-        s += S_total + w[0]
+        s += S_total + w[0, 0]
     return s
 
 
@@ -205,7 +205,8 @@ def kernel_profile(name, level, env):
                                           tables.apex_hi, tables.table),
             "flowing_and_source": _time_per_call(_rep_setup, t + dt, M, M_new, dt, tc, tc_face,
                                                  f["channel_cell"], tables.full, grid.outlet_area,
-                                                 grid.volume, flowing.copy(), loss.copy(), opening.copy()),
+                                                 grid.volume, flowing.copy(), loss.copy(), opening.copy(),
+                                                 apex(t + dt), grid.z_faces),
             "channel_fluxes": _time_per_call(_rep_channel_fluxes, loss.sum(), target, weights, opening,
                                              grid.r_faces, grid.z_faces, grid.outlet_area, case.B, z_v),
             "outflow_rate": _time_per_call(_rep_outflow, F_r, F_z),

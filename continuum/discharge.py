@@ -139,11 +139,13 @@ def kinematic_step_fields(case, grid, model, t, dt):
         return material_at(apex, tables.full, tables.apex_lo, tables.apex_hi, tables.table)
 
     M, M_new = material(t), material(t + dt)
+    apex = crater_apex(t + dt, case.flow_rate, model.end_vacated, model.vacated_table,
+                       model.apex_table)
     loss, flowing = np.empty(grid.shape), np.empty(grid.shape, dtype=bool)
     opening = np.zeros((grid.n_z + 1, grid.n_r))
     S_total, rows, target, weights = kinematic_state(M, M_new, dt, t + dt, tc, channel_cell,
                                                      grid.outlet_area, tables.full, grid.volume,
-                                                     loss, flowing)
+                                                     loss, flowing, apex, grid.z_faces)
     face_openings(face_critical_times(model, grid), t + dt, M_new, channel_cell, opening)
     F_r, F_z = channel_fluxes(S_total, target, weights, opening, grid.r_faces, grid.z_faces,
                               grid.outlet_area, case.B,

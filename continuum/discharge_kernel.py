@@ -52,11 +52,13 @@ def segregation_step_bound(D, S, P, d, gamma_max, h, scaled, cfl):
 
 
 @njit(cache=True)
-def kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area, full, volume, loss, flowing):
-    """What the kinematic closure moves over a step to t_new: fills `loss` (m^3/s uncovered by
-    the crater) and `flowing` (t_new >= T_c, material present, not a sliver; outlet cells with
-    material always) in place. Returns (total loss S m^3/s, rows >= which nothing flows or is
-    uncovered, avalanche destination row, its ring weights)."""
+def kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area, full, volume, loss, flowing,
+                    apex, z_faces):
+    """What the kinematic closure moves over a step to t_new (crater apex at `apex`, m): fills
+    `loss` (m^3/s uncovered by the crater) and `flowing` (t_new >= T_c, material present, not a
+    sliver; outlet cells with material always) in place. Returns (total loss S m^3/s, rows >=
+    which nothing flows or is uncovered, avalanche destination row, the shares (2, n_r) of it
+    and of the row above, `kinematic.source_weights`)."""
     n_z, n_r = M.shape
     S_total = 0.0
     rows = 0
@@ -72,8 +74,8 @@ def kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area, full, vo
             flowing[0, i] = True
             rows = max(rows, 1)
     target = channel_top(M_new, full, flowing)
-    rows = max(rows, target + 1)
-    return S_total, rows, target, source_weights(target, flowing, volume)
+    rows = max(rows, min(target + 2, n_z))
+    return S_total, rows, target, source_weights(target, flowing, volume, apex, z_faces)
 
 
 @njit(cache=True)
@@ -135,10 +137,11 @@ def advance(m, M, t, dt, t_stop,
             t_new = t + dt
             if t_new <= t:                  # the step fell below the round-off of t: no progress
                 break
-            M_new = material_at(crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table),
-                                full, apex_lo, apex_hi, table)
+            apex = crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table)
+            M_new = material_at(apex, full, apex_lo, apex_hi, table)
             S_total, rows, target, weights = kinematic_state(M, M_new, dt, t_new, tc, channel_cell,
-                                                             outlet_area, full, volume, loss, flowing)
+                                                             outlet_area, full, volume, loss, flowing,
+                                                             apex, z_faces)
             face_openings(tc_face, t_new, M_new, channel_cell, opening)
             F_r, F_z = channel_fluxes(S_total, target, weights, opening, r_faces, z_faces, outlet_area, B, z_virtual)
             out = outflow_rate(F_r, F_z)

@@ -14,9 +14,11 @@ step, a volume flux field on the grid that moves exactly the material the model 
    channel (paper Figs 1d-f, 2). That is fast compared with discharge (a grain slides down a
    0.3 m slope in a fraction of a second, discharge lasts minutes), so it is modelled as an
    instantaneous transfer: each cut cell's loss, with its composition, is delivered in the same
-   step to the top of the flowing channel: the row of the highest full flowing axis cell, shared
-   among that row's flowing cells (contiguous from the axis) in proportion to their volume.
-   When no such cell is left (the crater has reached the outlet), it leaves through the outlet.
+   step to the top of the flowing channel, where the crater's apex meets it: shared between the
+   row of the highest full flowing axis cell and the row above, which holds the apex, linearly
+   in the apex's height within that row (`source_weights`), and within each row among its
+   flowing cells (contiguous from the axis) in proportion to their volume. When no such cell is
+   left (the crater has reached the outlet), it leaves through the outlet.
 
 3. Channel. From there to the outlet the flow is the kinematic point-sink field restricted to the
    flowing zone (t >= T_c): through each horizontal face z_j the whole flow S passes downward,
@@ -131,22 +133,47 @@ def channel_top(M, full, flowing):
 
 
 @njit(cache=True)
-def source_weights(target, flowing, volume):
-    """Share of the avalanche arriving in each ring of the target row (sums to one)."""
+def _row_shares(row, flowing, volume, share, w):
+    """`share` of the avalanche over the flowing cells of `row` contiguous from the axis, by
+    volume, into w (the axis cell alone if none flows)."""
     n_r = flowing.shape[1]
-    w = np.zeros(n_r)
-    if target < 0:
-        return w
     total = 0.0
     i = 0
-    while i < n_r and flowing[target, i]:
-        w[i] = volume[target, i]
-        total += w[i]
+    while i < n_r and flowing[row, i]:
+        total += volume[row, i]
         i += 1
     if total == 0.0:
-        w[0] = 1.0
+        w[0] = share
+        return
+    for k in range(i):
+        w[k] = share * volume[row, k] / total
+
+
+@njit(cache=True)
+def source_weights(target, flowing, volume, apex, z_faces):
+    """Shares (2, n_r) of the avalanche arriving in the cells of row `target` (row 0 of the
+    result) and of the row above it (row 1), which holds the crater apex; they sum to one.
+
+    The avalanche lands where the crater surface meets the channel, at the apex height z_a, which
+    descends continuously. Row `target` is the highest whose axis cell is still full, so z_a lies
+    in the row above; the share of that row is beta = (z_a - z_bottom) / dz of the apex within
+    it, the rest goes to row `target`. The injection height then moves linearly with the apex:
+    as z_a reaches the bottom of its row, beta -> 0, the target moves down a row and the new
+    upper row is the old target (beta -> 1). A whole-row jump of the destination every time the
+    apex crossed a face shifted the channel's transit time by a cell and left a sawtooth in the
+    outlet composition (scene 6.3: +-0.3 wt% with the period of the apex's row crossings)."""
+    n_z, n_r = flowing.shape
+    w = np.zeros((2, n_r))
+    if target < 0:
         return w
-    return w / total
+    beta = 0.0
+    if target + 1 < n_z and flowing[target + 1, 0]:
+        dz = z_faces[target + 2] - z_faces[target + 1]
+        beta = min(max((apex - z_faces[target + 1]) / dz, 0.0), 1.0)
+    _row_shares(target, flowing, volume, 1.0 - beta, w[0])
+    if beta > 0.0:
+        _row_shares(target + 1, flowing, volume, beta, w[1])
+    return w
 
 
 def face_critical_times(model, grid, samples=FACE_SAMPLES):
@@ -199,26 +226,32 @@ def face_openings(tc_face, t, M, channel_cell, opening):
 
 @njit(cache=True)
 def channel_fluxes(S, target, weights, opening, r_faces, z_faces, outlet_area, B, z_virtual):
-    """Face volume fluxes (m^3/s) carrying a source S (m^3/s), spread over the rings of row
-    `target` by `weights`, to the outlet through the open parts of the faces between rows
-    (`opening`, from `face_openings`), with the virtual sink `z_virtual` (m) below the outlet
-    plane. Through face j the rings that are fully open from the axis carry the point-sink
-    profile over their whole width, the first ring that is not fully open over its open part
-    [r_i, r_i + opening (r_{i+1} - r_i)]; the axis ring always carries the channel below its
-    top. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r); F_z < 0 is downward."""
+    """Face volume fluxes (m^3/s) carrying a source S (m^3/s), arriving in rows `target` and
+    `target` + 1 by `weights` (2, n_r; `source_weights`), to the outlet through the open parts
+    of the faces between rows (`opening`, from `face_openings`), with the virtual sink
+    `z_virtual` (m) below the outlet plane. Through face j the rings that are fully open from the
+    axis carry the point-sink profile over their whole width, the first ring that is not fully
+    open over its open part [r_i, r_i + opening (r_{i+1} - r_i)]; the axis ring always carries
+    the channel below its top. The faces up to `target` carry S, the face above it the upper
+    row's share. Returns F_r (n_z, n_r+1), F_z (n_z+1, n_r); F_z < 0 is downward."""
     n_z = z_faces.shape[0] - 1
     n_r = r_faces.shape[0] - 1
     F_r = np.zeros((n_z, n_r + 1))
     F_z = np.zeros((n_z + 1, n_r))
     if target < 0 or S == 0.0:
         return F_r, F_z
+    upper = 0.0
+    for i in range(n_r):
+        upper += weights[1, i]
+    top = target + 1 if upper > 0.0 and target + 1 < n_z else target
     down = np.zeros((n_z + 1, n_r))
     total_out = 0.0
     for i in range(n_r):
         total_out += outlet_area[i]
     for i in range(n_r):
         down[0, i] = S * outlet_area[i] / total_out
-    for j in range(1, target + 1):
+    for j in range(1, top + 1):
+        S_face = S if j <= target else S * upper
         z = z_faces[j] + z_virtual
         n_open = 0
         while n_open < n_r and opening[j, n_open] >= 1.0:
@@ -244,15 +277,17 @@ def channel_fluxes(S, target, weights, opening, r_faces, z_faces, outlet_area, B
                 down[j, i] = r_out ** 2 - r_faces[i] ** 2
                 weight_sum += down[j, i]
         for i in range(n_carry):
-            down[j, i] *= S / weight_sum
-    for j in range(target + 1):
+            down[j, i] *= S_face / weight_sum
+    for j in range(top + 1):
+        row = 0 if j == target else 1
+        arrives = j == target or j == target + 1
         last = 0                    # outermost ring of the row that carries any flow
         for i in range(n_r):
-            if down[j, i] != 0.0 or down[j + 1, i] != 0.0 or (j == target and weights[i] > 0.0):
+            if down[j, i] != 0.0 or down[j + 1, i] != 0.0 or (arrives and weights[row, i] > 0.0):
                 last = i
         acc = 0.0
         for i in range(last):       # F_r[j, last + 1:] stay zero: the row balances exactly there
-            source = S * weights[i] if j == target else 0.0
+            source = S * weights[row, i] if arrives else 0.0
             acc += down[j + 1, i] - down[j, i] + source
             F_r[j, i + 1] = acc
     for j in range(n_z + 1):

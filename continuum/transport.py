@@ -9,8 +9,9 @@ phi_fill * m[k] and its mass rho_s phi_fill m[k]. One explicit step of length dt
 with F the bulk volume fluxes (m^3/s), c_face the bounded TVD face compositions of
 `advection.composition_faces` (sum to one on every face), J the segregation fluxes of
 `segregation.py` (sum to zero on every face), and `loss` the volume rate (m^3/s) at which the
-crater uncovers a cell; what it uncovers arrives, with the cell's composition, at the avalanche's
-destination cell `target` (or leaves through the outlet when target < 0). Every term moves
+crater uncovers a cell; what it uncovers arrives, with the cell's composition, in the avalanche's
+destination rows `target` and `target` + 1 by the shares `weights` (2, n_r;
+`kinematic.source_weights`), or leaves through the outlet when target < 0. Every term moves
 material between cells or out of the outlet, so each species is conserved to round-off.
 """
 
@@ -61,15 +62,22 @@ def species_step_into(m, c, has, loss, F_r, F_z, J_r, J_z, target, weights, dt, 
             outlet[k] -= dt * (F_z[0, i] * c_z[k, 0, i] + J_z[k, 0, i])
         if target >= 0:
             for i in range(n_r):
-                m_new[k, target, i] += arrivals[k] * weights[i]
+                m_new[k, target, i] += arrivals[k] * weights[0, i]
+            if target + 1 < n_z:
+                for i in range(n_r):
+                    m_new[k, target + 1, i] += arrivals[k] * weights[1, i]
         else:
             outlet[k] += arrivals[k]
 
 
-@njit(cache=True)
 def species_step(m, M, loss, F_r, F_z, J_r, J_z, target, weights, dt):
-    """One explicit step. Returns (m_new, outlet (k,) m^3 of each species leaving in the step)."""
+    """One explicit step (plain Python around `species_step_into`, for tests and profiles).
+    `weights`: (2, n_r) shares of rows target and target + 1, or (n_r,) for row target only.
+    Returns (m_new, outlet (k,) m^3 of each species leaving in the step)."""
     n_k, n_z, n_r = m.shape
+    weights = np.asarray(weights, dtype=float)
+    if weights.ndim == 1:
+        weights = np.vstack([weights, np.zeros(n_r)])
     c = np.zeros((n_k, n_z, n_r))
     has = np.zeros((n_z, n_r), dtype=np.bool_)
     compositions_into(m, M, c, has)

@@ -12,7 +12,7 @@ joins the flow (the whole-cell switch at the centroid's T_c gave a 4.6 wt% step 
 import numpy as np
 import pytest
 
-from continuum.kinematic import FACE_SAMPLES, channel_fluxes, face_openings
+from continuum.kinematic import FACE_SAMPLES, channel_fluxes, face_openings, source_weights
 from continuum.run import run_scene
 from tests.conftest import scene_path
 
@@ -61,8 +61,8 @@ def test_partly_open_ring_carries_the_point_sink_profile_over_its_open_part():
     outlet_area[0] = np.pi * DR**2
     opening = np.zeros((N_Z + 1, N_R))
     opening[1:N_Z] = [1.0, 1.0, 0.37, 0.0, 0.0]     # boundary inside ring 2
-    weights = np.zeros(N_R)
-    weights[:3] = [0.2, 0.3, 0.5]
+    weights = np.zeros((2, N_R))
+    weights[0, :3] = [0.2, 0.3, 0.5]
     S, target = 2.0e-3, N_Z - 1
     F_r, F_z = channel_fluxes(S, target, weights, opening, r_faces, z_faces, outlet_area, B, z_v)
     r_b = r_faces[2] + 0.37 * DR
@@ -76,7 +76,7 @@ def test_partly_open_ring_carries_the_point_sink_profile_over_its_open_part():
     # divergence-free below the source row, the source row balances the avalanche's arrivals
     div = F_r[:, 1:] - F_r[:, :-1] + F_z[1:] - F_z[:-1]
     assert np.abs(div[:target]).max() < 1e-15
-    assert np.allclose(div[target], S * weights, atol=1e-15)
+    assert np.allclose(div[target], S * weights[0], atol=1e-15)
 
 
 def test_scene_6_2_outlet_has_no_burst_when_a_cell_beside_the_outlet_joins(tmp_path):
@@ -90,3 +90,44 @@ def test_scene_6_2_outlet_has_no_burst_when_a_cell_beside_the_outlet_joins(tmp_p
     ok = np.isfinite(w[:, 0])
     assert np.abs(np.diff(w[ok], axis=0)).max() < 0.01
     assert summary["species_conservation_max_relative_error"] < 1e-10
+
+
+def test_avalanche_lands_half_a_cell_below_the_apex_wherever_the_apex_is():
+    """The mean landing height of the avalanche's shares, sum_rows share * row centre, is
+    z_a - dz/2 for every apex height: it moves with the apex, without a jump when the apex
+    crosses a face and the destination row moves down."""
+    n_z, n_r = 6, 4
+    z_faces = DZ * np.arange(n_z + 1)
+    volume = np.ones((n_z, n_r))
+    flowing = np.ones((n_z, n_r), dtype=bool)
+    for apex in np.linspace(1.02 * DZ, 4.98 * DZ, 37):
+        target = int(apex // DZ) - 1                 # highest row whose top is below the apex
+        w = source_weights(target, flowing, volume, apex, z_faces)
+        assert w.sum() == pytest.approx(1.0, rel=1e-14)
+        centres = z_faces[target] + DZ * np.array([0.5, 1.5])
+        assert (w.sum(axis=1) * centres).sum() == pytest.approx(apex - 0.5 * DZ, rel=1e-12)
+    # the upper row takes nothing when its axis cell does not flow
+    flowing[3, 0] = False
+    w = source_weights(2, flowing, volume, 3.5 * DZ, z_faces)
+    assert w[1].sum() == 0 and w[0].sum() == pytest.approx(1.0)
+
+
+def test_two_landing_rows_balance_exactly():
+    B, z_v = 0.005, 0.01
+    r_faces = DR * np.arange(N_R + 1)
+    z_faces = DZ * np.arange(N_Z + 1)
+    outlet_area = np.zeros(N_R)
+    outlet_area[:2] = np.pi * (r_faces[1:3] ** 2 - r_faces[:2] ** 2)
+    opening = np.zeros((N_Z + 1, N_R))
+    opening[1:N_Z] = [1.0, 1.0, 0.5, 0.0, 0.0]
+    weights = np.zeros((2, N_R))
+    weights[0, :3] = [0.1, 0.2, 0.3]
+    weights[1, :2] = [0.15, 0.25]                  # the apex row, above target = 2
+    S, target = 1.0e-3, 2
+    F_r, F_z = channel_fluxes(S, target, weights, opening, r_faces, z_faces, outlet_area, B, z_v)
+    div = F_r[:, 1:] - F_r[:, :-1] + F_z[1:] - F_z[:-1]
+    assert np.abs(div[:target]).max() < 1e-15
+    assert np.allclose(div[target], S * weights[0], atol=1e-15)
+    assert np.allclose(div[target + 1], S * weights[1], atol=1e-15)
+    assert -F_z[target + 1].sum() == pytest.approx(S * 0.4, rel=1e-12)
+    assert -F_z[0].sum() == pytest.approx(S, rel=1e-12)
