@@ -24,6 +24,7 @@ the default 20000 intervals, checked in the tests against closed forms).
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 GAUSS2_X = np.array([-1.0, 1.0]) / np.sqrt(3.0)   # 2-point Gauss-Legendre nodes on [-1, 1]
 
@@ -154,3 +155,30 @@ def remaining_volume(hopper, surface, apex_height, repose_angle, n_intervals=200
     """Volume of material left in the hopper under a repose-angle crater of apex `apex_height`, m^3."""
     return revolved_volume(0.0, surface.apex_height, fill_outer_radius(hopper, surface),
                            crater_inner_radius(apex_height, repose_angle), n_intervals=n_intervals)
+
+
+def remaining_volumes(hopper, surface, apex_heights, repose_angle, n_intervals=20000):
+    """`remaining_volume` for each apex height in `apex_heights`, m^3 (array). The fill's outer
+    radius at the quadrature nodes does not depend on the apex, so it is evaluated once and the
+    crater's inner radius, plain arithmetic, in a numba loop: the stagnant-zone model's 1200-apex
+    table in ~10 ms instead of ~0.3 s of numpy calls. Same nodes, weights and integrand as
+    `revolved_volume`; the sums differ from numpy's pairwise sums by round-off (tested)."""
+    apex = np.ascontiguousarray(apex_heights, dtype=float)
+    if surface.apex_height <= 0.0:
+        return np.zeros_like(apex)
+    z, w = quadrature_nodes(0.0, surface.apex_height, n_intervals)
+    outer = np.maximum(fill_outer_radius(hopper, surface)(z), 0.0)
+    return _crater_remaining(z, w, outer, apex, float(np.tan(repose_angle)))
+
+
+@njit(cache=True)
+def _crater_remaining(z, w, outer, apex, tan_phi):
+    """sum_j w_j pi max(outer_j^2 - min(max((z_j - a)/tan_phi, 0), outer_j)^2, 0) per apex a."""
+    out = np.empty(apex.size)
+    for k in range(apex.size):
+        total = 0.0
+        for j in range(z.size):
+            inner = min(max((z[j] - apex[k]) / tan_phi, 0.0), outer[j])
+            total += w[j] * np.pi * max(outer[j] ** 2 - inner ** 2, 0.0)
+        out[k] = total
+    return out

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from continuum.geometry import fill_volume, remaining_volume
+from continuum.geometry import fill_volume, remaining_volume, remaining_volumes
 
 GRAVITY = 9.81  # m/s^2
 
@@ -116,8 +116,7 @@ class StagnantZoneModel:
         end_apex = -hopper.outlet_radius * tan_phi
         lowest = -hopper.cylinder_radius * tan_phi - 1e-9   # crater empties every r below this
         apex = np.linspace(surface.apex_height, lowest, n_table)
-        remaining = np.array([remaining_volume(hopper, surface, za, repose_angle, 4000)
-                              for za in apex])
+        remaining = remaining_volumes(hopper, surface, apex, repose_angle, 4000)
         vacated = np.maximum.accumulate(np.clip(v_fill - remaining, 0.0, v_fill))
         end_vacated = v_fill - remaining_volume(hopper, surface, end_apex, repose_angle)
         return cls(hopper, surface, repose_angle, B, flow_rate, dilation, apex, vacated,

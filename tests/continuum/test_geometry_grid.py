@@ -6,7 +6,7 @@ import pytest
 
 from continuum.case import load_case
 from continuum.geometry import (FillSurface, Hopper, exact_fill_volume, fill_volume,
-                                remaining_volume)
+                                remaining_volume, remaining_volumes)
 from continuum.grid import build_grid
 from tests.conftest import SCENES, scene_path
 
@@ -75,6 +75,22 @@ def test_crater_volume_in_heap_hand_computed():
         apex = H + R * t - A
         vacated = total - remaining_volume(h, s, apex, phi)
         assert vacated == pytest.approx(np.pi * A**3 / (12 * t**2), rel=1e-6)
+
+
+@pytest.mark.parametrize("heap", [0.0, np.radians(32.0)])
+def test_remaining_volumes_table_matches_one_at_a_time(heap):
+    """The numba table of the stagnant-zone model against `remaining_volume` apex by apex (the
+    same quadrature, sequential instead of pairwise sums: round-off), from above the heap to a
+    crater below the outlet plane that has emptied everything it can."""
+    h = cone_hopper()
+    phi = np.radians(32.0)
+    s = FillSurface(h.top, heap, h.cylinder_radius)
+    apex = np.linspace(s.apex_height + 0.1, -h.cylinder_radius * np.tan(phi) - 0.1, 37)
+    one = np.array([remaining_volume(h, s, a, phi, 4000) for a in apex])
+    table = remaining_volumes(h, s, apex, phi, 4000)
+    assert np.all(np.diff(table) <= 1e-15)           # less is left as the apex drops
+    np.testing.assert_allclose(table, one, rtol=0, atol=1e-12 * fill_volume(h, s))
+    assert table[0] == pytest.approx(fill_volume(h, s, 4000), rel=1e-12)   # no crater yet
 
 
 @pytest.mark.parametrize("name", SCENES)
