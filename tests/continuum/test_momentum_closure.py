@@ -136,6 +136,28 @@ def test_divergence_raises_solver_error_naming_time_and_cell():
         simulate_momentum(case, grid, model, None, 0.01, solver=solver)
 
 
+def test_lagged_viscosity_skip_converges_to_renewing_every_step():
+    """Issue 7 item 4, the momentum closure's skip: the viscosity and the LU factorisation are
+    renewed every `momentum.viscosity_interval` steps (default 20) instead of every step (the
+    paper's mode, interval 1), or at once when a cell starts to flow or dt changes. Against not
+    skipping, on scene 6.2's small mesh over 3 s at dt = 1e-3 s, the coarse outlet volume (the
+    smaller species, the more sensitive) differs by 0.23% at interval 20 and 0.06% at interval 5
+    (measured): first order in the lag, like any lagged coefficient. Stated tolerance: 0.5% at the
+    default interval, and at least 2x closer at interval 5. (On the paper's mesh, full discharge,
+    the outlet curves of the default and the paper mode differ by L2 5.8e-3, an eighth of the
+    1x-2x mesh difference: results/benchmarks/flow_ladder.md.)"""
+    outlet = {}
+    for interval in (1, 5, 20):
+        case = small_case("flat_binary_6_2", **{"momentum.viscosity_interval": interval})
+        _, res = run(case, 3.0)
+        outlet[interval] = res.outlet_volume.sum(axis=0)
+        if interval == 20:
+            assert res.stats["factorisations"] < 3000 / 10      # the skip skips
+    err = {k: np.abs(outlet[k] / outlet[1] - 1.0) for k in (5, 20)}
+    assert err[20][0] < 5e-3 and err[20][1] < 5e-3
+    assert err[5][0] < 0.5 * err[20][0]
+
+
 @pytest.mark.slow
 def test_scene_6_2_full_discharge_conserves_species():
     """Scene 6.2 on the paper's 14 x 20 mesh (+4 air rows) with the paper's coefficients, to the
