@@ -52,12 +52,16 @@ Outlet: by default the solver pulls the bulk at s Q with the speed-up s >= 1 tha
 solids outflow phi_fill Q (`continuum.momentum`, "outlet"), at most max_outlet_speedup (2);
 stats record its largest value and the number of steps with s > 1.
 
-Time step: the largest of max_step 2^-n (n = 0, 1, ...) below the transport Courant bound
-(sum of outgoing F) dt / V <= cfl and the explicit segregation bound
-(`discharge_kernel.segregation_step_bound`); a power-of-two ladder so that dt changes, and
-with it the factorised matrix, only when a bound crosses a rung. The last step before a
-snapshot time or the end is shortened to land on it. max_step: time.max_step_s, default the
-paper's 1e-3 s; a scene asking for the Courant-limited step sets it large (1 s). The first step,
+Time step: the largest rung max_step 2^(-n/2) (n = 0, 1, ...) below the transport Courant
+bound (sum of outgoing F) dt / V <= cfl and the explicit segregation bound
+(`discharge_kernel.segregation_step_bound`). A ladder, so that dt changes, and with it the
+factorised matrix, only when a bound crosses a rung. Two rungs per octave: measured on 6.2's
+Courant-limited full discharge, 3438 steps and 438 factorisations, against 4686 and 457 with
+one rung per octave (a power-of-two step wastes 41% of the bound on average) and 3373 and 698
+with four (the segregation bound, set by the largest strain rate, flickers across close rungs;
+holding the step for 5 or 20 steps before it rises does not pay either: 3218 / 535, 3631 /
+550). The last step before a snapshot time or the end is shortened to land on it.
+max_step: time.max_step_s, default the paper's 1e-3 s; a scene asking for the Courant-limited step sets it large (1 s). The first step,
 from rest (no fluxes yet), is bounded by the Courant number of the outlet flux alone.
 
 Outlet record: per step the bulk-material volume of each species leaving through the outlet
@@ -499,12 +503,15 @@ def tie_fraction(phi, m, volume, packing):
 
 
 # -- the time loop --------------------------------------------------------------------------------
+RUNGS_PER_OCTAVE = 2
+
+
 def _ladder(max_step, bound):
-    """Largest max_step * 2^-n (n >= 0) not above `bound`."""
+    """Largest rung max_step * 2^(-n / RUNGS_PER_OCTAVE) (n >= 0) not above `bound`."""
     if bound >= max_step:
         return max_step
-    n = int(math.ceil(math.log2(max_step / bound) - 1e-12))
-    return max_step * 2.0 ** (-n)
+    n = int(math.ceil(RUNGS_PER_OCTAVE * math.log2(max_step / bound) - 1e-9))
+    return max_step * 2.0 ** (-n / RUNGS_PER_OCTAVE)
 
 
 @njit(cache=True)
@@ -584,7 +591,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     movable = open_cell & (solver.critical_time <= model.discharge_end_time * (1.0 + 1e-9))
     for stop in stops:
         while t < stop * (1.0 - 1e-12):
-            # step size: power-of-two ladder below the Courant and segregation bounds
+            # step size: a ladder below the Courant and segregation bounds
             bound, limit = solver.max_time_step(), 0
             if n_rec == 0:
                 # at rest there are no fluxes yet and the Courant bound is infinite: bound the

@@ -9,7 +9,7 @@ from continuum.case import load_case
 from continuum.coefficients_source import scene_coefficients
 from continuum.discharge import SolverError
 from continuum.grid import build_grid
-from continuum.momentum_closure import (build_momentum_grid, build_momentum_solver,
+from continuum.momentum_closure import (_ladder, build_momentum_grid, build_momentum_solver,
                                         settle_species, simulate_momentum)
 from continuum.run import build_model
 
@@ -134,6 +134,18 @@ def test_divergence_raises_solver_error_naming_time_and_cell():
     solver.u_z[5, 1] = np.nan
     with pytest.raises(SolverError, match=r"t = [0-9.e-]+ s: u_[rz] is not finite at \(j=\d+, i=\d+\)"):
         simulate_momentum(case, grid, model, None, 0.01, solver=solver)
+
+
+def test_step_ladder_stays_within_half_an_octave_of_the_bound():
+    rng = np.random.default_rng(5)
+    for bound in np.exp(rng.uniform(np.log(1e-6), np.log(2.0), 2000)):
+        dt = _ladder(1.0, bound)
+        assert dt <= min(bound, 1.0) * (1 + 1e-12)
+        assert dt > min(bound, 1.0) * 2.0 ** -0.5 * (1 - 1e-12)
+        n = 2.0 * np.log2(1.0 / dt)
+        assert abs(n - round(n)) < 1e-9                   # on a rung: few distinct steps
+    assert _ladder(1e-3, 5e-3) == 1e-3
+    assert _ladder(1.0, 0.5) == 0.5 and _ladder(1.0, 2 ** -0.5) == pytest.approx(2 ** -0.5)
 
 
 def test_lagged_viscosity_skip_converges_to_renewing_every_step():
