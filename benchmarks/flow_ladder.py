@@ -292,21 +292,22 @@ def markdown():
     notes = ""
     if MD.exists() and NOTES_MARK in MD.read_text():
         notes = MD.read_text().split(NOTES_MARK, 1)[1]
-    env = rows[0] if rows else {}
+    machines = sorted({f"{r['cpu']} ({r['numba_threads']} numba threads)" for r in rows})
     commits = sorted({r["commit"] for r in rows})
     lines = ["# Momentum closure: run time against error (flow ladder)", "",
              f"`benchmarks/flow_ladder.py` -> `flow_ladder.csv`. Full discharges (1.1 x the "
-             f"stagnant-zone model's end) with segregation, mesh.headroom_cells = 4; "
-             f"{env.get('cpu', '?')}, {env.get('numba_threads', '?')} numba threads, one core per "
-             f"run, machine shared with another job (1-min load average per row in the CSV); "
-             f"code {', '.join(commits)}; {env.get('date', '?')}.", "",
+             f"stagnant-zone model's end) with segregation, mesh.headroom_cells = 4; one process "
+             f"per run on {', '.join(machines)}, often sharing the machine with another job (the "
+             f"CPU, date and 1-min load average of each row are in the table); code "
+             f"{', '.join(commits)}. Wall times include 400 samples of the flow diagnostics "
+             f"(~0.3 ms each on 6.2).", "",
              "Settings: paper = fixed 1e-3 s step and viscosity every step; default = 1e-3 s "
              "cap, viscosity every 20 steps; courant = time.max_step_s 1 (Courant number 0.5); "
              "cfl 0.25 = the same at Courant number 0.25.", "",
              "| scene | mesh | setting | wall s | steps | median dt s | end s (vs paper, vs model) "
              "| width err max / mean | L2 vs finest: full / discharging | L2 vs paper mode, same "
-             "mesh: full / discharging | volume balance |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "mesh: full / discharging | volume balance | CPU, date, load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         stat = "" if r["wall_time_stat"] == "single run" else " (med 3)"
         lines.append(
@@ -318,14 +319,20 @@ def markdown():
             f"{_f(r['outlet_l2_vs_finest'], '.2e')} / {_f(r['outlet_l2_vs_finest_discharging'], '.2e')} | "
             f"{_f(r['outlet_l2_vs_paper_mode_same_mesh'], '.2e')} / "
             f"{_f(r['outlet_l2_vs_paper_mode_discharging'], '.2e')} | "
-            f"{_f(r['volume_balance_rel_error'], '.1e')} |")
+            f"{_f(r['volume_balance_rel_error'], '.1e')} | "
+            f"{r['cpu'].split()[0]}, {r['date']}, {r['load_average_1min']} |")
     lines += ["", "Finest run per scene (the L2 reference): " + ", ".join(
         sorted({f"{r['scene']}: {r['finest_run']}" for r in rows if r["finest_run"]})) + ".", ""]
-    lines += ["Speed-up over the paper mode on the same mesh (wall-time ratio):", ""]
+    lines += ["Speed-up over the paper mode on the same mesh (wall-time ratio; only between rows "
+              "measured on the same CPU):", ""]
     for r in rows:
         paper = next((x for x in rows if x["scene"] == r["scene"] and x["setting"] == "paper"
                       and x["refinement"] == r["refinement"]), None)
         if paper is None or r is paper:
+            continue
+        if paper["cpu"] != r["cpu"]:
+            lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: - (the paper-mode "
+                         f"row was measured on another machine)")
             continue
         lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: "
                      f"{float(paper['wall_time_s']) / float(r['wall_time_s']):.1f}x "
