@@ -58,7 +58,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.environment import environment, write_table  # noqa: E402
-from benchmarks.flow_benchmark import PAPER_MODE, SCENES, scene_case  # noqa: E402
+from benchmarks.flow_benchmark import PAPER_MODE, scene_case  # noqa: E402
 from benchmarks.time_step import l2  # noqa: E402
 from continuum.coefficients_source import scene_coefficients  # noqa: E402
 from continuum.momentum_closure import build_momentum_grid, simulate_momentum  # noqa: E402

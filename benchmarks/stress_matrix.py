@@ -28,14 +28,11 @@ volume, steps, step limits and wall time, and versions, CPU, threads and date.
 """
 
 import argparse
-import datetime
 import json
-import platform
 import sys
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent

@@ -7,7 +7,6 @@
 
 import argparse
 import sys
-from pathlib import Path
 
 import yaml
 

@@ -194,7 +194,7 @@ class Case:
     surface: FillSurface = field(init=False)
 
     def __post_init__(self):
-        g, m, fill = self.params["geometry"], self.params["mixture"], self.params["fill"]
+        g, fill = self.params["geometry"], self.params["fill"]
         R = 0.5 * g["cylinder_diameter_m"]
         r_out = 0.5 * g["outlet_diameter_m"]
         if g["cone_height_m"] == 0.0:

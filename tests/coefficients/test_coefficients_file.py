@@ -62,7 +62,7 @@ def test_document_layout_values_and_figures(files):
 
 def test_same_input_same_output(files):
     a = compute_coefficients("x", files / "shear.h5", files / "a.json", with_cost=False)
-    b = compute_coefficients("x", files / "shear.h5", files / "b.json", with_cost=False)
+    compute_coefficients("x", files / "shear.h5", files / "b.json", with_cost=False)
     assert (files / "a.json").read_text() == (files / "b.json").read_text()
     assert a["cross_checks"]["shear_segregation"]["available"] is False
 

@@ -2,7 +2,6 @@
 Checked against the exact ring areas of a cylinder (pi r^2 shares), not against the code's own
 arithmetic."""
 
-import numpy as np
 import pytest
 
 from continuum.case import load_case

@@ -6,7 +6,6 @@ import functools
 import numpy as np
 import pytest
 
-from continuum.advection import advect_fraction
 from continuum.geometry import FillSurface, Hopper
 from continuum.grid import build_grid
 from continuum.momentum import MomentumDivergence, MomentumSolver, outlet_flow_rate

@@ -4,10 +4,9 @@ fields and conserved species (the matrix's `check_bounds`: species volumes >= -1
 largest cell, compositions in [0, 1], solids fraction <= phi_max, conservation to 1e-10), or
 with a clear refusal. The slow group runs a few of the matrix's cases in full."""
 
-import numpy as np
 import pytest
 
-from benchmarks.stress_matrix import B62, B63, CASES, P62, P63, check_bounds, run_case, times100
+from benchmarks.stress_matrix import B62, B63, CASES, P63, check_bounds, run_case, times100
 from continuum.case import CaseError, load_case
 from continuum.coefficients_source import scene_coefficients
 from continuum.discharge import simulate_kinematic
