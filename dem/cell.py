@@ -253,7 +253,7 @@ def write_data_file(path, cell, density):
         x, y, z = cell.positions[i]
         lines.append(f"{i + 1} {cell.species[i] + 1} {cell.diameters[i]:.9e} {density:.6e} {x:.9e} {y:.9e} {z:.9e}")
     next_id = n_mobile + 1
-    d_s, d_r = cell.seal_diameter, cell.rough_diameter
+    d_s = cell.seal_diameter
     seal_gap = cell.seal_offset                 # reference plane to sealing-layer centre
     seal_xy = _lattice(cell.n_seal, cell.side)
     dz = cell.rough_z_offsets()

@@ -18,7 +18,6 @@ the hollows of a rough layer have z slightly below 0 or above the gap); x and y 
 Times start at the first sampled frame.
 """
 
-import os
 import shutil
 import subprocess
 import tempfile
