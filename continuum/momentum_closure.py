@@ -61,8 +61,9 @@ one rung per octave (a power-of-two step wastes 41% of the bound on average) and
 with four (the segregation bound, set by the largest strain rate, flickers across close rungs;
 holding the step for 5 or 20 steps before it rises does not pay either: 3218 / 535, 3631 /
 550). The last step before a snapshot time or the end is shortened to land on it.
-max_step: time.max_step_s, default the paper's 1e-3 s; a scene asking for the Courant-limited step sets it large (1 s). The first step,
-from rest (no fluxes yet), is bounded by the Courant number of the outlet flux alone.
+max_step: time.max_step_s, default the paper's 1e-3 s; a scene asking for the Courant-limited
+step sets it large (1 s). The first step, from rest (no fluxes yet), is bounded by the Courant
+number of the outlet flux alone.
 
 Outlet record: per step the bulk-material volume of each species leaving through the outlet
 (m^3), as `simulate_kinematic`. Material that reaches the open top of the domain and leaves
