@@ -511,7 +511,7 @@ def _ladder(max_step, bound):
     """Largest rung max_step * 2^(-n / RUNGS_PER_OCTAVE) (n >= 0) not above `bound`."""
     if bound >= max_step:
         return max_step
-    n = int(math.ceil(RUNGS_PER_OCTAVE * math.log2(max_step / bound) - 1e-9))
+    n = int(math.ceil(RUNGS_PER_OCTAVE * math.log2(max_step / bound) - 1e-12))
     return max_step * 2.0 ** (-n / RUNGS_PER_OCTAVE)
 
 

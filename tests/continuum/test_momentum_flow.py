@@ -260,8 +260,10 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
                    "cell-centred speed of a partly flowing cell counts the whole cell as moving (at "
                    "3.7 s the 1e-3 threshold is 2x the creep of the next stagnant cell; from 157 s "
                    "the crater slope crosses the upper 0.47 m row and its partly flowing surface "
-                   "cells slide at 6e-2 of the outlet speed; a cell's reach: on the 2x mesh, Courant step, the same width is within 5.4% for t <= 160 s, mean 1.2%, results/benchmarks/flow_scene_6_1_x2_courant.json); end 276.2 s is +10.5% of the paper's 250 s (the model's own "
-                   "end with Table 1's Q is 276.2 s)")
+                   "cells slide at 6e-2 of the outlet speed; a cell's reach: with the Courant step "
+                   "the same width is within 5.5% on the 2x mesh and 1.8% on the 4x mesh, "
+                   "results/benchmarks/flow_ladder.md); end 276.2 s is +10.5% of the paper's "
+                   "250 s (the model's own end with Table 1's Q is 276.2 s)")
 def test_scene_6_1_full_discharge():
     """Issue 3 item 6 as written: rate to 5 s before the model's end, width at 0.47 m for
     t <= 160 s, end within 8% of the paper's 250 s (the stagnant speed passes, above)."""
