@@ -16,7 +16,7 @@ A finite-volume update is then dt / volume * sum(flux density * area), and never
 Indexing is [j, i] = [z, r] throughout, so arrays print with z down the rows.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -119,3 +119,35 @@ def build_grid(hopper, surface, n_r, n_z):
         z_centroid = np.where(volume > 0.0, moment_z / volume, 0.0)
     return AxiGrid(r_faces, z_faces, volume, area_r, area_z, outlet_area,
                    np.clip(fill, 0.0, 1.0), r_centroid, z_centroid)
+
+
+def without_small_cells(grid, min_fraction):
+    """Copy of `grid` with the cut cells whose open volume is below `min_fraction` of a full cell
+    of their ring closed: volume, fill and the open areas of their faces set to zero (a face
+    they share with an open cell becomes wall). Cells over the outlet are kept. Repeated until no
+    open cell is left without an open face. Returns (grid, closed mask (n_z, n_r)).
+
+    Why (used by the momentum closure, `momentum_closure.build_momentum_grid`): a sliver of a
+    cell where the cone wall clips a corner holds a hundredth of a cell's material or less, but
+    the transport's Courant bound (outflow dt / V <= cfl) is set by its tiny V. In scene 6.3
+    four such cells (0.2% and less of a full cell) set the step of almost every step of the
+    discharge: mean bound 0.019 s with them, 0.029 s without."""
+    full = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz      # (n_r,)
+    volume, area_r, area_z = grid.volume.copy(), grid.area_r.copy(), grid.area_z.copy()
+    fill = grid.fill.copy()
+    over_outlet = np.zeros(grid.shape, dtype=bool)
+    over_outlet[0] = grid.outlet_area > 0.0
+    closed = (volume > 0.0) & (volume < min_fraction * full[None, :]) & ~over_outlet
+    while True:
+        volume[closed] = 0.0
+        fill[closed] = 0.0
+        j, i = np.nonzero(closed)
+        area_r[j, i] = area_r[j, i + 1] = 0.0
+        area_z[j, i] = area_z[j + 1, i] = 0.0
+        faces = (area_r[:, :-1] + area_r[:, 1:] + area_z[:-1] + area_z[1:]
+                 + np.where(over_outlet, 1.0, 0.0))
+        stranded = (volume > 0.0) & (faces <= 0.0)
+        if not stranded.any():
+            break
+        closed = closed | stranded
+    return replace(grid, volume=volume, area_r=area_r, area_z=area_z, fill=fill), closed

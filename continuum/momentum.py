@@ -25,12 +25,20 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
   explicit first-order upwind for inertia u.grad u (Reynolds numbers are small and the Courant
   number of the transport step is < 1).
 * Velocity and pressure are solved together, one coupled sparse saddle-point system per step,
-  by direct LU: by default in band storage (LAPACK dgbtrf/dgbtrs with partial pivoting) after a
-  reverse Cuthill-McKee ordering of the fixed sparsity pattern (half-bandwidth 41 on scene
-  6.1's 14 x 42 mesh; measured 3x faster to factorise and 5x faster to solve than SuperLU,
-  whose COLAMD ordering fills the factors to ~54 entries per row); `linear_solver="splu"`
-  keeps scipy.sparse.linalg.splu, and the default "auto" takes the band LU while its storage
-  stays below BANDED_MAX_BYTES and SuperLU above (6.1 at 2x: 5x faster than the band).
+  exactly (no splitting). The default ("auto", "nullspace") solves it through its null space
+  (`continuum.momentum_nullspace`): the velocities are the discrete curl of a stream function on
+  the cell corners, which is divergence-free in every cell by construction, the pressure drops
+  out, and the reduced system (Z^T K Z, one unknown per free corner) is solved by band LU
+  (LAPACK dgbtrf/dgbtrs) after a reverse Cuthill-McKee ordering, or by SuperLU when its band
+  storage would exceed BANDED_MAX_BYTES; the pressure is recovered from the momentum residual
+  only when asked for (`MomentumSolver.p`: the viscosity update, the output). Same velocities
+  as the coupled LU to ~1e-11 of Q, pressures to ~1e-13 (tests/continuum/
+  test_momentum_linear_solver.py). Measured, one core (AMD EPYC), a step with a factorisation /
+  a step without: scene 6.3 (18 x 74, 1055 against 3313 unknowns, half-band 34 against 53)
+  1.6 / 0.26 ms against 7.2 / 0.89 ms (coupled band LU); 6.1 at 2x (2376 against 7304
+  unknowns) 7.8 / 0.71 ms against 62 / 2.8 ms (coupled SuperLU). `linear_solver="banded"`
+  keeps the coupled band LU (RCM order, half-bandwidth 41 on scene 6.1's 14 x 42 mesh) and
+  "splu" the coupled SuperLU.
   This is the converged limit of the paper's SIMPLE
   iterations; a fractional-step projection would add a splitting velocity dt grad(p')/rho that
   no viscosity damps, enough to move stagnant material at mu_max. The fluxes it returns are
@@ -118,6 +126,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu
 
 from continuum import momentum_kernels as mk
+from continuum import momentum_nullspace as ns
 from continuum import momentum_step_kernels as sk
 from continuum.stagnant import GRAVITY, free_fall_flow_rate
 from continuum.flowing_fraction import SubcellCriticalTime
@@ -125,10 +134,12 @@ from continuum.viscosity import pseudo_viscosity
 
 LINEAR_RESIDUAL_LIMIT = 1e-8     # relative residual of the coupled solve
 DIVERGENCE_LIMIT = 1e-10         # |net cell flux| dt / V: spurious fill change per step
-# linear_solver="auto": the band LU while its band storage stays below this size, SuperLU above.
-# Measured on this machine (2-core Xeon), 50 steps: band 2x faster than SuperLU on the paper
-# meshes of 6.1 (1804 unknowns, 2.6 MB of band) and 6.3 (3313, 4.6 MB) and on 6.2 at 2x (3984,
-# 8.0 MB), 5x slower on 6.1 at 2x (7304 unknowns, 14.6 MB): dgbtrf leaves the cache.
+# Band LU while its band storage stays below this size, SuperLU above (the null-space solve of
+# "auto" and "nullspace"; the coupled "banded" does the same). Measured on the coupled system
+# (2-core Xeon), 50 steps: band 2x faster than SuperLU on the paper meshes of 6.1 (1804
+# unknowns, 2.6 MB of band) and 6.3 (3313, 4.6 MB) and on 6.2 at 2x (3984, 8.0 MB), 5x slower on
+# 6.1 at 2x (7304 unknowns, 14.6 MB): dgbtrf leaves the cache. On the reduced system of 6.1 at
+# 2x (2376 unknowns, 3.4 MB of band) the band is 2.2x faster than SuperLU (AMD EPYC).
 BANDED_MAX_BYTES = 1.0e7
 
 
@@ -182,8 +193,9 @@ class MomentumSolver:
         self.cfl = float(cfl)
         self.viscosity_interval = int(viscosity_interval)
         self.viscosity_relaxation = float(viscosity_relaxation)
-        if linear_solver not in ("auto", "banded", "splu"):
-            raise ValueError(f"linear_solver {linear_solver!r}: expected 'auto', 'banded' or 'splu'")
+        if linear_solver not in ("auto", "nullspace", "banded", "splu"):
+            raise ValueError(f"linear_solver {linear_solver!r}: expected 'auto', 'nullspace', "
+                             "'banded' or 'splu'")
         self.linear_solver = linear_solver
         if outlet_control not in ("solids", "bulk"):
             raise ValueError(f"outlet_control {outlet_control!r}: expected 'solids' or 'bulk'")
@@ -212,11 +224,20 @@ class MomentumSolver:
         self.bottom_flux = self._flux_q.copy()          # of the current step (s times the above)
         self.bottom_speed = self._speed_q.copy()
 
+        self._ns = None
+        if linear_solver in ("auto", "nullspace"):
+            try:
+                self._ns = ns.NullSpaceSolver(self.ur_id, self.uz_id, self.p_id, grid.area_r,
+                                              grid.area_z, self.n_velocity, self._flux_q)
+            except ValueError:
+                if linear_solver == "nullspace":
+                    raise
+        self._p_source = None           # (rhs, u) of the last null-space step: p on demand
         self.u_r = np.zeros((n_z, n_r + 1))
         self.u_z = np.zeros((n_z + 1, n_r))
         self.u_z[0] = self.bottom_speed
-        self.p = (np.zeros((n_z, n_r)) if initial_pressure is None
-                  else np.array(initial_pressure, dtype=float))
+        self._p = (np.zeros((n_z, n_r)) if initial_pressure is None
+                   else np.array(initial_pressure, dtype=float))
         self.gamma_dot = np.zeros((n_z, n_r))
         self.F_r = np.zeros_like(self.u_r)
         self.F_z = np.zeros_like(self.u_z)
@@ -236,6 +257,18 @@ class MomentumSolver:
         self.n_factorisations = 0
 
     # -- pieces ---------------------------------------------------------------------------------
+    @property
+    def p(self):
+        """Cell pressures (n_z, n_r), Pa: of the last step (the null-space solve recovers them
+        here, when asked for), or the initial pressure before the first step."""
+        if self._p_source is not None:
+            rhs, u = self._p_source
+            p_vec = self._ns.pressure(rhs, u)
+            ids = self.p_id
+            self._p[ids >= 0] = p_vec[ids[ids >= 0] - self.n_velocity]
+            self._p_source = None
+        return self._p
+
     def use_critical_time(self, critical_time):
         """Set the T_c field (a SubcellCriticalTime or one T_c per cell, s) before the first step."""
         if isinstance(critical_time, SubcellCriticalTime):
@@ -266,7 +299,9 @@ class MomentumSolver:
             g.r_faces, self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id, self.uz_id,
             self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z,
             np.zeros_like(self._flux_q), np.zeros_like(self._speed_q))   # outlet: `step`
-        if self.linear_solver in ("auto", "banded"):
+        if self._ns is not None:
+            self._ns.factor(rows, cols, vals, BANDED_MAX_BYTES)
+        elif self.linear_solver in ("auto", "banded"):
             self._factor_banded(rows, cols, vals)
         else:
             self._factor_splu(rows, cols, vals)
@@ -342,6 +377,12 @@ class MomentumSolver:
     def step(self, phi, t, dt):
         """Advance u, p from t to t + dt (s) for the solids fraction phi (n_z, n_r).
         Returns (F_r, F_z, u_r, u_z, p, mu_b, stats)."""
+        F_r, F_z, stats = self.advance(phi, t, dt)
+        return F_r, F_z, self.u_r, self.u_z, self.p, self.mu_b, stats
+
+    def advance(self, phi, t, dt):
+        """`step` without asking for the pressure (which the null-space solve recovers only on
+        demand, `p`). Returns (F_r, F_z, stats)."""
         self._check_fraction(phi, t)
         rho = self.density(phi)
         flowing, onset_changed = sk.onset_mask(self.critical_time, self.grid.volume, t + dt,
@@ -364,15 +405,24 @@ class MomentumSolver:
         rhs = mk.momentum_rhs(self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id,
                               self.uz_id, self.n_unknowns, self._rho_fact, rho, dt,
                               self.gravity, self.u_r, self.u_z, self.bottom_speed, boundary)
-        y, residual = self._solve(rhs)
-        x, bad = sk.scale_checked(self._scale, y)
-        if bad >= 0:
-            self._raise_nonfinite(x, t + dt)
+        if self._ns is not None:
+            x, residual = self._ns.solve(rhs, s)
+            if not np.all(np.isfinite(x)):
+                self._raise_nonfinite(x, t + dt)
+        else:
+            y, residual = self._solve(rhs)
+            x, bad = sk.scale_checked(self._scale, y)
+            if bad >= 0:
+                self._raise_nonfinite(x, t + dt)
         if residual > LINEAR_RESIDUAL_LIMIT:
             raise MomentumDivergence(f"t = {t + dt:.6g} s: relative residual {residual:.3g} of "
                                      "the coupled momentum solve exceeds "
                                      f"{LINEAR_RESIDUAL_LIMIT:g}")
-        mk.scatter_solution(x, self.ur_id, self.uz_id, self.p_id, self.u_r, self.u_z, self.p)
+        if self._ns is not None:
+            ns.scatter_velocities(x, self.ur_id, self.uz_id, self.u_r, self.u_z)
+            self._p_source = (rhs, x)
+        else:
+            mk.scatter_solution(x, self.ur_id, self.uz_id, self.p_id, self.u_r, self.u_z, self._p)
         self.F_r, self.F_z = sk.face_fluxes(self.u_r, self.u_z, g.area_r, g.area_z,
                                             self.bottom_flux)
         imbalance = self._check_fluxes(t + dt, dt)
@@ -385,7 +435,7 @@ class MomentumSolver:
                  "mu_flowing_mean": self.mu_mean, "n_flowing": int(flowing.sum()),
                  "flowing": flowing, "flowing_fraction": self.flowing_fraction,
                  "mu_gran": self.mu_gran}
-        return self.F_r, self.F_z, self.u_r, self.u_z, self.p, self.mu_b, stats
+        return self.F_r, self.F_z, stats
 
     def _outlet_factor(self, phi):
         """Factor s of the outlet speed over Q / A_out for the solids fraction phi (module

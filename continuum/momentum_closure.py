@@ -132,7 +132,7 @@ from continuum.discharge import DischargeResult, SolverError, _snapshot
 from continuum.discharge_kernel import segregation_step_bound
 from continuum.fill import initial_composition
 from continuum.geometry import Hopper
-from continuum.grid import build_grid
+from continuum.grid import build_grid, without_small_cells
 from continuum.momentum import MomentumDivergence, MomentumSolver
 from continuum.momentum_avalanche import avalanche
 from continuum.momentum_faces import limited_faces
@@ -145,6 +145,7 @@ DEFAULT_MAX_STEP = 1e-3          # s, the paper's largest step
 POSITIVITY_TOLERANCE = 1e-13     # relative to a cell's volume plus its throughput: ~500 ulp
 SEGREGATION_MIN_FILL = 1e-3     # M / V below which a cell takes no segregation flux (air crumbs)
 TVD_COURANT = 0.5                # Courant bound of the bounded transport (advection.py)
+MIN_OPEN_FRACTION = 0.01         # cut cells below this share of a full cell are closed (grid.py)
 PROGRESS_TICKS = 50
 LIMITS = ("courant", "segregation", "max_step", "end")
 
@@ -152,17 +153,19 @@ LIMITS = ("courant", "segregation", "max_step", "end")
 # -- set-up ---------------------------------------------------------------------------------------
 def build_momentum_grid(case):
     """AxiGrid of the case's mesh with mesh.headroom_cells (times refinement) rows of air above
-    the top of the domain: same dz, the cylinder wall extended upwards."""
+    the top of the domain (same dz, the cylinder wall extended upwards), and the cut cells with
+    less than MIN_OPEN_FRACTION of a full cell's volume closed (`grid.without_small_cells`)."""
     n_r, n_z = case.mesh_shape
     extra = case.params["mesh"]["headroom_cells"] * case.params["mesh"]["refinement"]
     h = case.hopper
     z_top = max(h.top, case.surface.apex_height)
-    if extra == 0:
-        return build_grid(h, case.surface, n_r, n_z)
-    dz = z_top / n_z
-    taller = Hopper(h.cylinder_radius, z_top + extra * dz - h.cone_height, h.cone_height,
-                    h.outlet_radius, h.cone_bottom_radius)
-    return build_grid(taller, case.surface, n_r, n_z + extra)
+    if extra > 0:
+        dz = z_top / n_z
+        h = Hopper(h.cylinder_radius, z_top + extra * dz - h.cone_height, h.cone_height,
+                   h.outlet_radius, h.cone_bottom_radius)
+    grid, _ = without_small_cells(build_grid(h, case.surface, n_r, n_z + extra),
+                                  MIN_OPEN_FRACTION)
+    return grid
 
 
 def viscosity_params(case):
@@ -613,7 +616,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                 if stop - t < dt * (1.0 - 1e-9):       # else: keep dt (same matrix), snap t
                     dt = stop - t
             try:
-                F_r, F_z, u_r, u_z, p, mu_b, st = solver.step(phi, t, dt)
+                F_r, F_z, st = solver.advance(phi, t, dt)
             except MomentumDivergence as err:
                 raise SolverError(str(err)) from err
             flowing = st["flowing"]

@@ -7,7 +7,7 @@ import pytest
 from continuum.case import load_case
 from continuum.geometry import (FillSurface, Hopper, exact_fill_volume, fill_volume,
                                 remaining_volume, remaining_volumes)
-from continuum.grid import build_grid
+from continuum.grid import build_grid, without_small_cells
 from tests.conftest import SCENES, scene_path
 
 
@@ -123,3 +123,32 @@ def test_face_areas_match_their_definitions():
     full[0] = False                                          # bottom row: the floor is wall
     assert full.sum() > 100
     assert np.abs(net[full]).max() < 1e-12
+
+
+def test_without_small_cells_closes_only_slivers_and_keeps_the_outlet():
+    """Scene 6.3's cone on its paper mesh: the cells closed are exactly the open cut cells below
+    1% of a full ring cell (none over the outlet), their faces become wall, nothing else
+    changes, no open cell is left without an open face, and the volume lost is theirs."""
+    h = cone_hopper()
+    s = FillSurface(h.top, np.radians(32.0), h.cylinder_radius)
+    grid = build_grid(h, s, 18, 70)
+    small, closed = without_small_cells(grid, 0.01)
+    full = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz
+    sliver = (grid.volume > 0) & (grid.volume < 0.01 * full[None, :])
+    sliver[0] &= grid.outlet_area <= 0.0
+    assert sliver.any() and np.array_equal(closed, sliver)
+    assert np.all(small.volume[closed] == 0.0) and np.all(small.fill[closed] == 0.0)
+    assert np.array_equal(small.volume[~closed], grid.volume[~closed])
+    assert np.array_equal(small.outlet_area, grid.outlet_area)
+    j, i = np.nonzero(closed)
+    for faces in (small.area_r[j, i], small.area_r[j, i + 1], small.area_z[j, i],
+                  small.area_z[j + 1, i]):
+        assert np.all(faces == 0.0)
+    changed_r = small.area_r != grid.area_r
+    changed_z = small.area_z != grid.area_z
+    assert changed_r.sum() + changed_z.sum() <= 4 * closed.sum()
+    open_faces = small.area_r[:, :-1] + small.area_r[:, 1:] + small.area_z[:-1] + small.area_z[1:]
+    assert np.all(open_faces[small.volume > 0] > 0)
+    lost = grid.volume.sum() - small.volume.sum()
+    assert lost == pytest.approx(grid.volume[closed].sum(), rel=1e-12)
+    assert lost < 1e-4 * grid.volume.sum()

@@ -1,9 +1,14 @@
-"""The coupled momentum solve by band LU and by SuperLU gives the same flow, and the default
-"auto" takes SuperLU when the band would be large (`momentum.BANDED_MAX_BYTES`)."""
+"""The coupled momentum solve by band LU, by SuperLU and through its stream-function null space
+(`continuum.momentum_nullspace`) gives the same flow; the default "auto" takes the null-space
+solve, by band LU or, when the band would be large (`momentum.BANDED_MAX_BYTES`), SuperLU."""
 
 import numpy as np
 
 import continuum.momentum as momentum
+from continuum import momentum_kernels as mk
+from continuum import momentum_nullspace as ns
+from continuum.grid import build_grid
+from continuum.geometry import FillSurface, Hopper
 from continuum.momentum import MomentumSolver
 from continuum.viscosity import ViscosityParams
 from tests.continuum.test_momentum_flow import PHI_MAX, Q, REPOSE, RHO_S, scene_6_1
@@ -19,19 +24,57 @@ def run(linear_solver, steps=40):
     return solver, F_r, F_z
 
 
+def same_flow(a, b):
+    return (np.allclose(a[1], b[1], rtol=1e-8, atol=1e-10 * Q)
+            and np.allclose(a[2], b[2], rtol=1e-8, atol=1e-10 * Q))
+
+
 def test_band_lu_and_superlu_agree():
-    _, F_r_band, F_z_band = run("banded")
-    _, F_r_lu, F_z_lu = run("splu")
-    assert np.allclose(F_r_band, F_r_lu, rtol=1e-8, atol=1e-12 * Q)
-    assert np.allclose(F_z_band, F_z_lu, rtol=1e-8, atol=1e-12 * Q)
+    assert same_flow(run("banded"), run("splu"))
 
 
-def test_auto_switches_to_superlu_for_a_large_band(monkeypatch):
+def test_null_space_solve_gives_the_coupled_flow_and_pressure():
+    band, null = run("banded"), run("nullspace")
+    assert null[0]._ns is not None and not null[0]._ns.use_splu
+    assert same_flow(band, null)
+    p_band, p_null = band[0].p, null[0].p
+    assert np.max(np.abs(p_null - p_band)) < 1e-9 * np.max(np.abs(p_band))
+
+
+def test_auto_takes_the_null_space_and_superlu_for_a_large_band(monkeypatch):
     small, *_ = run("auto", steps=2)
-    assert small.linear_solver == "auto"           # kept the band LU
+    assert small._ns is not None and not small._ns.use_splu
     monkeypatch.setattr(momentum, "BANDED_MAX_BYTES", 1.0)
-    large, F_r, F_z = run("auto")
-    assert large.linear_solver == "splu"
-    _, F_r_band, F_z_band = run("banded")
-    assert np.allclose(F_r, F_r_band, rtol=1e-8, atol=1e-12 * Q)
-    assert np.allclose(F_z, F_z_band, rtol=1e-8, atol=1e-12 * Q)
+    large = run("auto")
+    assert large[0]._ns.use_splu
+    assert same_flow(large, run("banded"))
+
+
+def test_stream_function_basis_spans_the_divergence_free_fields_of_a_cut_cone():
+    """On a cone (cut cells, closed cells, an outlet): the discrete divergence of every basis
+    field is zero to round-off, and there are as many basis fields as velocity unknowns minus
+    cells (the dimension of the null space: the divergence has full row rank, the top is open),
+    with Z of full column rank."""
+    hopper = Hopper(0.4, 0.3, 0.5, 0.04, 0.04)
+    grid = build_grid(hopper, FillSurface(0.6, 0.0, 0.4), 9, 20)
+    ur_id, uz_id, p_id, n = mk.number_unknowns(grid.area_r, grid.area_z, grid.volume)
+    n_p = int(np.count_nonzero(p_id >= 0))
+    n_v = n - n_p
+    node_id, n_nodes = ns.stream_nodes(ur_id, uz_id)
+    z_node, z_val = ns.curl_basis(ur_id, uz_id, grid.area_r, grid.area_z, node_id, n_v)
+    Z = np.zeros((n_v, n_nodes))
+    for k in range(n_v):
+        for x in range(2):
+            if z_node[k, x] >= 0:
+                Z[k, z_node[k, x]] += z_val[k, x]
+    rows, cols, vals, _ = mk.assemble(
+        grid.r_faces, grid.dr, grid.dz, grid.area_r, grid.area_z, grid.volume, ur_id, uz_id,
+        p_id, n, np.ones(grid.shape), np.ones(grid.shape), 1e-3, np.zeros(ur_id.shape),
+        np.zeros(uz_id.shape), np.zeros(grid.n_r), np.zeros(grid.n_r))
+    D = np.zeros((n_p, n_v))
+    sel = (rows >= n_v) & (cols < n_v)
+    np.add.at(D, (rows[sel] - n_v, cols[sel]), vals[sel])
+    assert np.abs(D @ Z).max() < 1e-13 * np.abs(D).max() * np.abs(Z).max()
+    assert np.linalg.matrix_rank(D) == n_p
+    assert n_nodes == n_v - n_p
+    assert np.linalg.matrix_rank(Z) == n_nodes
