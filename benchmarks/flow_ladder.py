@@ -10,7 +10,9 @@ path `python -m continuum run` takes), with segregation for the mixtures, at mes
   and factorisation every step, as the paper ran);
 - default: the 1e-3 s cap of the paper's Table 1, viscosity renewed every 20 steps;
 - courant: time.max_step_s = 1 (the scene asks for the Courant-limited step), Courant number 0.5;
-- cfl 0.25: the same with momentum.cfl = 0.25.
+- cfl 0.25: the same with momentum.cfl = 0.25;
+- fast: the velocity field updated at Courant number 1 (momentum.cfl = 1), the transport in two
+  sub-steps at 1/2 each (`momentum_closure`, "Time step").
 Per point: wall time (grid, model and the run; median of 3 where the first run took < 20 s,
 else that single run: column wall_time_stat), steps, median step, factorisations;
 - discharge end: the first time after which the bulk-material outflow stays below Q / 2
@@ -70,8 +72,9 @@ OUT = ROOT / "results" / "benchmarks" / "flow_ladder.csv"
 RAW = ROOT / "results" / "benchmarks" / "raw" / "flow_ladder"
 SETTINGS = {"paper": PAPER_MODE, "default": {},
             "courant": {"time.max_step_s": 1.0},
-            "cfl 0.25": {"time.max_step_s": 1.0, "momentum.cfl": 0.25}}
-STEP_ORDER = ["paper", "default", "cfl 0.25", "courant"]     # smallest step first
+            "cfl 0.25": {"time.max_step_s": 1.0, "momentum.cfl": 0.25},
+            "fast": {"time.max_step_s": 1.0, "momentum.cfl": 1.0}}
+STEP_ORDER = ["paper", "default", "cfl 0.25", "courant", "fast"]     # smallest step first
 PAPER_END_S = {"6.1": 250.0, "6.2": 57.3, "6.3": 360.0}
 WIDTH_LEVEL_M = {"6.1": 0.47, "6.2": 0.385, "6.3": 1.025}
 WIDTH_UNTIL = {"6.1": lambda end: 160.0, "6.2": lambda end: 0.64 * end,

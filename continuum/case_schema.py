@@ -162,8 +162,11 @@ SCHEMA = {
                        "steeper than the angle of repose (all but the dead zone the stagnant-zone "
                        "model never discharges) slides down the slope towards the channel, once "
                        "per step (`continuum.momentum_avalanche`)."),
-        "cfl": F("float", "-", None, "Transport Courant number of the momentum closure's step. "
-                 "Default null: time.cfl.", 0.0, 0.5, "(]", nullable=True),
+        "cfl": F("float", "-", None, "Courant number of the momentum closure's step (the velocity "
+                 "field's update); above 1/2 the transport of each step runs in sub-steps at 1/2 "
+                 "(`continuum.momentum_closure`, \"Time step\"). At most 1: the explicit upwind "
+                 "inertia of the momentum step. Default null: time.cfl, at most 1/2.", 0.0, 1.0,
+                 "(]", nullable=True),
     },
     "time": {
         "max_step_s": F("float", "s", None, "Largest time step. Default null: the paper's 1e-3 s with the "

@@ -18,7 +18,10 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
 * Face control volumes are open face area times spacing; viscous fluxes cross cell-centre
   surfaces (area = cell open volume / spacing, viscosity of the cell) and corner surfaces
   (half of the adjacent open face areas, geometric mean viscosity of the open cells at the
-  corner; the closed part of a surface is wall and carries the no-slip shear). The hoop
+  corner; the closed part of a surface is wall and carries the no-slip shear; between two
+  open radial faces one above the other, the mean of their areas times dr / dz, so that a cut
+  face and the open face above it exchange one flux: conservative, and the velocity block is
+  symmetric). The hoop
   term is mu u_r V / r_i^2 with r_i the radius of the face, the one place r enters the stencil.
   Second order in the interior on a uniform grid (tests/continuum/test_momentum_viscous.py).
 * Time: backward Euler for the viscous and pressure terms (mu_max = 1e6 Pa s does not limit dt),
@@ -28,15 +31,19 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
   exactly (no splitting). The default ("auto", "nullspace") solves it through its null space
   (`continuum.momentum_nullspace`): the velocities are the discrete curl of a stream function on
   the cell corners, which is divergence-free in every cell by construction, the pressure drops
-  out, and the reduced system (Z^T K Z, one unknown per free corner) is solved by band LU
-  (LAPACK dgbtrf/dgbtrs) after a reverse Cuthill-McKee ordering, or by SuperLU when its band
+  out, and the reduced system (Z^T K Z, one unknown per free corner) is solved by band
+  Cholesky (LAPACK dpbtrf/dpbtrs; K is symmetric positive definite: mass and viscous terms,
+  each face-to-face viscous coupling one coefficient for both faces; band LU dgbtrf/dgbtrs if
+  K were not symmetric) after a reverse Cuthill-McKee ordering, or by SuperLU when its band
   storage would exceed BANDED_MAX_BYTES; the pressure is recovered from the momentum residual
-  only when asked for (`MomentumSolver.p`: the viscosity update, the output). Same velocities
-  as the coupled LU to ~1e-11 of Q, pressures to ~1e-13 (tests/continuum/
-  test_momentum_linear_solver.py). Measured, one core (AMD EPYC), a step with a factorisation /
-  a step without: scene 6.3 (18 x 74, 1055 against 3313 unknowns, half-band 34 against 53)
-  1.6 / 0.26 ms against 7.2 / 0.89 ms (coupled band LU); 6.1 at 2x (2376 against 7304
-  unknowns) 7.8 / 0.71 ms against 62 / 2.8 ms (coupled SuperLU). `linear_solver="banded"`
+  only when asked for (`MomentumSolver.p`: the viscosity update, the output; band Cholesky of
+  the fixed pressure Laplacian G^T G). Same velocities as the coupled LU to ~1e-11 of Q,
+  pressures to ~1e-13 (tests/continuum/test_momentum_linear_solver.py). Measured, one core
+  (AMD EPYC), a step with a factorisation / a step without: scene 6.3 (18 x 74, 1055 against
+  3313 unknowns, half-band 34 against 53) 1.6 / 0.26 ms (band LU of the reduced system; dpbtrf
+  0.64 ms against dgbtrf 2.2 ms on a band of this size) against 7.2 / 0.89 ms (coupled band
+  LU); 6.1 at 2x (2376 against 7304 unknowns) 7.8 / 0.71 ms against 62 / 2.8 ms (coupled
+  SuperLU). `linear_solver="banded"`
   keeps the coupled band LU (RCM order, half-bandwidth 41 on scene 6.1's 14 x 42 mesh) and
   "splu" the coupled SuperLU.
   This is the converged limit of the paper's SIMPLE

@@ -42,11 +42,22 @@ One step t -> t + dt:
    the solids volume moved (summed over ring-to-ring transfers, so material that slides across
    n rings counts n times: 0.41 m^3 in scene 6.1, 2.3 times the solids discharged), the steps
    with a move and the largest slope excess left (in dz:
-   the dead zone's cell staircase and pairs the sweeps left for the next step).
+   the dead zone's cell staircase and pairs the sweeps left for the next step). A pair is left
+   once its excess over the repose slope is below AVALANCHE_TOLERANCE_DZ = 1e-3 dz (24 um in
+   6.3): the Gauss-Seidel sweeps converge linearly along a crater of many rings, and at the
+   function's own 1e-6 dz they ran their 4 n_r sweeps on almost every step (6.3: 0.135 ms per
+   call against 0.031 ms at 1e-3 dz; outlet curves 1.4e-4 apart in L2, a tenth of what
+   changing the step does).
 Steps 2-4 are one numba kernel (`transport_step`). The momentum step's dt comes from the
 previous step's fluxes; when the new fluxes' Courant number exceeds 1/2 (the bound under which
 the transport of phi is TVD and the species limiter is positive) the transport of that step runs
-in n equal sub-steps with the same divergence-free F.
+in n equal sub-steps with the same divergence-free F. With momentum.cfl above 1/2 (at most 1,
+the bound of the step's explicit upwind inertia) that is the rule: the velocity field is
+updated at Courant number cfl and the transport runs in sub-steps at 1/2, a two-rate step.
+Measured on scene 6.3 (paper mesh, Courant-limited step): cfl 1 against 1/2, half the momentum
+solves (9115 against 18001 steps), outlet curves 2.9e-3 apart in L2 over the whole window, but
+1.3e-4 to 8e-4 rms in every 50 s window of the discharge (the L2 is set by the trickle after
+380 s, as between cfl 1/4 and 1/2: 2.3e-3), against 1e-3 to 1e-2 between the 1x and 2x meshes.
 
 Outlet: by default the solver pulls the bulk at s Q with the speed-up s >= 1 that makes the
 solids outflow phi_fill Q (`continuum.momentum`, "outlet"), at most max_outlet_speedup (2);
@@ -146,6 +157,7 @@ POSITIVITY_TOLERANCE = 1e-13     # relative to a cell's volume plus its throughp
 SEGREGATION_MIN_FILL = 1e-3     # M / V below which a cell takes no segregation flux (air crumbs)
 TVD_COURANT = 0.5                # Courant bound of the bounded transport (advection.py)
 MIN_OPEN_FRACTION = 0.01         # cut cells below this share of a full cell are closed (grid.py)
+AVALANCHE_TOLERANCE_DZ = 1e-3    # slope excess (in dz) the avalanche leaves (docstring, step 5)
 PROGRESS_TICKS = 50
 LIMITS = ("courant", "segregation", "max_step", "end")
 
@@ -390,6 +402,52 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
     """Steps 2-4 of the module docstring over dt (at a Courant number <= 1/2). Returns
     (phi_new, m_new, outlet (k,) bulk material m^3, top (k,) bulk material m^3 lost through the
     open top, solids out m^3, faces limited by `limited_species_step`)."""
+    c, has = positive_compositions(m)
+    J_r, J_z = material_segregation_fluxes(m, c, volume, flowing, gamma, area_r, area_z, dr, dz,
+                                           D, S, P, d, scaled, segregating)
+    return _advect_step(phi, m, c, has, J_r, J_z, F_r, F_z, volume, open_cell, area_z, packing,
+                        flowing, settling_speed, dt)
+
+
+@njit(cache=True)
+def material_segregation_fluxes(m, c, volume, flowing, gamma, area_r, area_z, dr, dz, D, S, P,
+                                d, scaled, segregating):
+    """Segregation fluxes J (paper eq 1, `segregation_fluxes`) of step 3 on faces between
+    flowing cells holding material (M / V >= SEGREGATION_MIN_FILL), times the smaller fill
+    fraction of the two cells; zeros when not `segregating`. c = positive_compositions(m)[0]."""
+    n_k, n_z, n_r = m.shape
+    if not segregating:
+        return np.zeros((n_k, n_z, n_r + 1)), np.zeros((n_k, n_z + 1, n_r))
+    M = np.zeros((n_z, n_r))
+    for k in range(n_k):
+        M += m[k]
+    active = np.zeros((n_z, n_r), dtype=np.bool_)
+    for j in range(n_z):
+        for i in range(n_r):
+            active[j, i] = flowing[j, i] and M[j, i] >= SEGREGATION_MIN_FILL * volume[j, i]
+    J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
+    # the fluxes are per unit of bulk material: a face carries them on its material part,
+    # the smaller fill fraction M / V of its two cells (a partly filled cell at the
+    # interface would otherwise be drained faster than it holds material)
+    for j in range(n_z):
+        for i in range(1, n_r):
+            if active[j, i - 1] and active[j, i]:
+                f = min(M[j, i - 1] / volume[j, i - 1], M[j, i] / volume[j, i], 1.0)
+                for k in range(n_k):
+                    J_r[k, j, i] *= f
+    for j in range(1, n_z):
+        for i in range(n_r):
+            if active[j - 1, i] and active[j, i]:
+                f = min(M[j - 1, i] / volume[j - 1, i], M[j, i] / volume[j, i], 1.0)
+                for k in range(n_k):
+                    J_z[k, j, i] *= f
+    return J_r, J_z
+
+
+@njit(cache=True)
+def _advect_step(phi, m, c, has, J_r, J_z, F_r, F_z, volume, open_cell, area_z, packing,
+                 flowing, settling_speed, dt):
+    """`transport_step` with the compositions (c, has) of m and the segregation fluxes given."""
     n_k, n_z, n_r = m.shape
     q_r, q_z = limited_faces(phi.reshape((1, n_z, n_r)), open_cell, F_r, F_z)
     G_r = F_r * q_r[0]
@@ -405,34 +463,6 @@ def transport_step(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, 
         solids_out -= dt * G_z[0, i]
     Fm_r = G_r / packing
     Fm_z = G_z / packing
-    M = np.zeros((n_z, n_r))
-    for k in range(n_k):
-        M += m[k]
-    c, has = positive_compositions(m)
-    if segregating:
-        active = np.zeros((n_z, n_r), dtype=np.bool_)
-        for j in range(n_z):
-            for i in range(n_r):
-                active[j, i] = flowing[j, i] and M[j, i] >= SEGREGATION_MIN_FILL * volume[j, i]
-        J_r, J_z = segregation_fluxes(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled)
-        # the fluxes are per unit of bulk material: a face carries them on its material part,
-        # the smaller fill fraction M / V of its two cells (a partly filled cell at the
-        # interface would otherwise be drained faster than it holds material)
-        for j in range(n_z):
-            for i in range(1, n_r):
-                if active[j, i - 1] and active[j, i]:
-                    f = min(M[j, i - 1] / volume[j, i - 1], M[j, i] / volume[j, i], 1.0)
-                    for k in range(n_k):
-                        J_r[k, j, i] *= f
-        for j in range(1, n_z):
-            for i in range(n_r):
-                if active[j - 1, i] and active[j, i]:
-                    f = min(M[j - 1, i] / volume[j - 1, i], M[j, i] / volume[j, i], 1.0)
-                    for k in range(n_k):
-                        J_z[k, j, i] *= f
-    else:
-        J_r = np.zeros((n_k, n_z, n_r + 1))
-        J_z = np.zeros((n_k, n_z + 1, n_r))
     m_new, outlet, top, limited = _limited_species_step(m, c, has, Fm_r, Fm_z, J_r, J_z, dt)
     if settling_speed > 0.0:
         settle_species(m_new, phi_new, volume, area_z, flowing, packing, settling_speed, dt)
@@ -628,7 +658,8 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
                 segregating, settling, dt, t)
             if use_avalanche:
                 moved, _, excess = avalanche(phi, m, volume, grid.z_faces, grid.dz, grid.dr,
-                                             movable, packing, tan_repose)
+                                             movable, packing, tan_repose,
+                                             AVALANCHE_TOLERANCE_DZ)
                 avalanche_moved += moved
                 avalanche_steps += moved > 0.0
                 avalanche_excess = max(avalanche_excess, excess)
@@ -692,28 +723,51 @@ def _transport(phi, m, F_r, F_z, grid, open_cell, packing, gamma, flowing, D, S,
                segregating, settling, dt, t):
     """transport_step over dt, in n equal sub-steps (same F) so that the Courant number of the
     step's own fluxes is <= TVD_COURANT (dt came from the previous step's fluxes)."""
-    dt_tvd = cfl_time_step(F_r, F_z, grid.volume, TVD_COURANT)
-    n_sub = max(1, int(math.ceil(dt / dt_tvd * (1.0 - 1e-12)))) if math.isfinite(dt_tvd) else 1
-    h = dt / n_sub
-    ph, mm = phi, m
-    out = np.zeros(m.shape[0])
-    top = np.zeros(m.shape[0])
-    s_out = 0.0
-    limited = 0
-    for _ in range(n_sub):
-        ph, mm, o, tp_, so, lim = transport_step(ph, mm, F_r, F_z, grid.volume, open_cell,
-                                                 grid.area_r, grid.area_z, grid.dr, grid.dz,
-                                                 packing, gamma, flowing, D, S, P, d, scaled,
-                                                 segregating, settling, h)
-        out += o
-        top += tp_
-        s_out += so
-        limited += lim
-    k, j, i = negative_species(mm, grid.volume, F_r, F_z, dt, POSITIVITY_TOLERANCE)
+    ph, mm, out, top, s_out, n_sub, limited, (k, j, i) = transport_substeps(
+        phi, m, F_r, F_z, grid.volume, open_cell, grid.area_r, grid.area_z, grid.dr, grid.dz,
+        packing, gamma, flowing, D, S, P, d, scaled, segregating, settling, dt,
+        TVD_COURANT, POSITIVITY_TOLERANCE)
     if k >= 0:
         raise SolverError(f"t = {t + dt:.6g} s: species {k} volume {mm[k, j, i]:.3g} m^3 "
                           f"negative in cell (j={j}, i={i})")
     return ph, mm, out, top, s_out, n_sub, limited
+
+
+@njit(cache=True)
+def transport_substeps(phi, m, F_r, F_z, volume, open_cell, area_r, area_z, dr, dz, packing,
+                       gamma, flowing, D, S, P, d, scaled, segregating, settling, dt,
+                       courant, tolerance):
+    """`_transport`'s loop in one kernel: n = ceil(dt / dt_tvd) sub-steps of `transport_step`
+    with the same F and the same segregation fluxes (of the state at the start of the step: the
+    step whose dt the segregation bound limits; the compositions the advection carries are each
+    sub-step's), their outlet and top volumes summed, then `negative_species` over dt.
+    Returns (phi, m, outlet (k,), top (k,), solids out, n, faces limited, (k, j, i) of a
+    negative species volume or (-1, -1, -1))."""
+    dt_tvd = cfl_time_step(F_r, F_z, volume, courant)
+    n_sub = 1
+    if np.isfinite(dt_tvd):
+        n_sub = max(1, int(math.ceil(dt / dt_tvd * (1.0 - 1e-12))))
+    h = dt / n_sub
+    n_k = m.shape[0]
+    out = np.zeros(n_k)
+    top = np.zeros(n_k)
+    s_out = 0.0
+    limited = 0
+    ph, mm = phi, m
+    c, has = positive_compositions(m)
+    J_r, J_z = material_segregation_fluxes(m, c, volume, flowing, gamma, area_r, area_z, dr, dz,
+                                           D, S, P, d, scaled, segregating)
+    for n in range(n_sub):
+        if n > 0:
+            c, has = positive_compositions(mm)
+        ph, mm, o, tp_, so, lim = _advect_step(ph, mm, c, has, J_r, J_z, F_r, F_z, volume,
+                                               open_cell, area_z, packing, flowing, settling, h)
+        out += o
+        top += tp_
+        s_out += so
+        limited += lim
+    return ph, mm, out, top, s_out, n_sub, limited, negative_species(mm, volume, F_r, F_z, dt,
+                                                                      tolerance)
 
 
 def _momentum_snapshot(m, flowing, F_r, F_z, gamma, p, mu_b, grid):

@@ -119,21 +119,29 @@ def assemble(r_faces, dr, dz, area_r, area_z, volume, ur_id, uz_id, p_id, n_unkn
                 if 0 < nb < n_r and ur_id[j, nb] >= 0:
                     n = _push(rows, cols, vals, n, k, ur_id[j, nb], -coef)
                 # else: axis, outer wall or closed face: u_r = 0 there
-            # axial neighbours through corner surfaces (area = V / dz)
+            # axial neighbours through corner surfaces: area V / dz against a wall (u_r = 0 at
+            # a closed face), the mean of the two faces' (area_r dr / dz) between two open
+            # faces, so that both rows see the same coupling (a cut face and the open face
+            # above it differ in area): the viscous flux one face CV gives is the one the other
+            # takes, and the velocity block is symmetric
             A = V / dz
             # north
             if j + 1 < n_z:
-                coef = mu_c[j + 1, i] * A / dz
-                diag += coef
                 if ur_id[j + 1, i] >= 0:
+                    coef = mu_c[j + 1, i] * (0.5 * (area_r[j, i] + area_r[j + 1, i]) * dr / dz) / dz
                     n = _push(rows, cols, vals, n, k, ur_id[j + 1, i], -coef)
+                else:
+                    coef = mu_c[j + 1, i] * A / dz
+                diag += coef
             # (top of the domain: free slip, no flux)
             # south
             if j > 0:
-                coef = mu_c[j, i] * A / dz
-                diag += coef
                 if ur_id[j - 1, i] >= 0:
+                    coef = mu_c[j, i] * (0.5 * (area_r[j - 1, i] + area_r[j, i]) * dr / dz) / dz
                     n = _push(rows, cols, vals, n, k, ur_id[j - 1, i], -coef)
+                else:
+                    coef = mu_c[j, i] * A / dz
+                diag += coef
             else:   # bottom wall or outlet: u_r = 0 at dz/2
                 diag += mu_c[0, i] * A / (0.5 * dz)
             # axisymmetric hoop term of div(mu grad u): -mu u_r / r^2, integrated over V

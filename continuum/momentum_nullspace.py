@@ -38,7 +38,7 @@ Units: psi in m^3/s (face fluxes are its differences); everything else as `conti
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
-from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.linalg.lapack import dgbtrf, dgbtrs, dpbtrf, dpbtrs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu
 
@@ -224,6 +224,38 @@ def expand(z_node, z_val, psi, u_base, s):
     return u
 
 
+def rcm_order(rows, cols, n):
+    """inverse_perm (old -> new) of the reverse Cuthill-McKee order of the pattern rows, cols."""
+    pat = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    perm = reverse_cuthill_mckee((pat + pat.T).tocsr(), symmetric_mode=True)
+    inv = np.empty(n, dtype=np.int64)
+    inv[perm] = np.arange(n)
+    return inv
+
+
+def upper_band_layout(rows, cols, inv):
+    """Band storage of the upper triangle of a symmetric pattern under new = inv[old], as LAPACK
+    dpbtrf (uplo 'U') expects: ab[kd + i - j, j] = A[i, j], i <= j. Returns (mask of the
+    triplets in the upper triangle, their flat indices into the Fortran-ordered (kd + 1, n)
+    array, kd)."""
+    i, j = inv[rows], inv[cols]
+    upper = i <= j
+    kd = int((j[upper] - i[upper]).max()) if upper.any() else 0
+    return upper, (kd + i[upper] - j[upper]) + (kd + 1) * j[upper], kd
+
+
+@njit(cache=True)
+def transpose_product(rows, cols, vals, r, n):
+    """A^T r for A given as triplets (n columns)."""
+    out = np.zeros(n)
+    for t in range(len(rows)):
+        out[cols[t]] += vals[t] * r[rows[t]]
+    return out
+
+
+SYMMETRY_TOLERANCE = 1e-12       # |A - A^T| / |A| (max norms) below which A is taken symmetric
+
+
 class NullSpaceSolver:
     """Solve of the coupled system through its stream-function null space (module docstring).
 
@@ -259,21 +291,32 @@ class NullSpaceSolver:
             n = self.n_nodes
             keys, self._merge = np.unique(rr * n + rc, return_inverse=True)
             ur, uc = keys // n, keys % n
-            pat = sp.coo_matrix((np.ones(len(ur)), (ur, uc)), shape=(n, n)).tocsr()
-            perm = reverse_cuthill_mckee((pat + pat.T).tocsr(), symmetric_mode=True)
-            inv = np.empty(n, dtype=np.int64)
-            inv[perm] = np.arange(n)
+            inv = rcm_order(ur, uc, n)
             self._perm, self.kl, self.ku, self._band_index = mk.band_layout(ur, uc, inv)
-            self.use_splu = 8.0 * (2 * self.kl + self.ku + 1) * n > band_max_bytes
-            if not self.use_splu:
-                self._band = np.zeros((2 * self.kl + self.ku + 1, n), order="F")
             self._pattern = (ur, uc)
             self._n_raw = len(rr)
+            uv = sum_duplicates(self._merge, rv, len(ur))
+            A = sp.csr_matrix((uv, (ur, uc)), shape=(n, n))
+            self.symmetric = abs(A - A.T).max() <= SYMMETRY_TOLERANCE * abs(A).max()
+            if self.symmetric:
+                self._upper, self._sym_index, kd = upper_band_layout(ur, uc, inv)
+                ld = kd + 1
+            else:
+                ld = 2 * self.kl + self.ku + 1
+            self.use_splu = 8.0 * ld * n > band_max_bytes
+            if not self.use_splu:
+                self._band = np.zeros((ld, n), order="F")
         uv = sum_duplicates(self._merge, rv, len(self._pattern[0]))
         self._scale, self._svals = mk.equilibrate(*self._pattern, uv, self.n_nodes, self.n_nodes)
         if self.use_splu:
             n = self.n_nodes
             self._lu = splu(sp.csc_matrix((self._svals, self._pattern), shape=(n, n)))
+        elif self.symmetric:
+            mk.fill_band(self._band, self._sym_index, self._svals[self._upper])
+            self._chol, info = dpbtrf(self._band, lower=0, overwrite_ab=1)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"reduced momentum matrix not positive definite "
+                                            f"(dpbtrf {info})")
         else:
             mk.fill_band(self._band, self._band_index, self._svals)
             self._lub, self._piv, info = dgbtrf(self._band, self.kl, self.ku, overwrite_ab=1)
@@ -289,6 +332,9 @@ class NullSpaceSolver:
         sb, pb, norm_b = sk.scale_permute(self._scale, b, self._perm)
         if self.use_splu:
             y = self._lu.solve(sb)
+        elif self.symmetric:
+            z, info = dpbtrs(self._chol, pb, lower=0, overwrite_b=1)
+            y = sk.unpermute(z, self._perm)
         else:
             z, info = dgbtrs(self._lub, self.kl, self.ku, pb, self._piv, overwrite_b=1)
             y = sk.unpermute(z, self._perm)
@@ -304,8 +350,22 @@ class NullSpaceSolver:
         if self._G is None:
             sel = (rows < nv) & (cols >= nv)
             n_p = int(cols.max()) + 1 - nv
-            self._G = sp.csr_matrix((vals[sel], (rows[sel], cols[sel] - nv)), shape=(nv, n_p))
-            self._gtg = splu((self._G.T @ self._G).tocsc())
+            self._G = (rows[sel], cols[sel] - nv, vals[sel].copy())
+            gtg = sp.csr_matrix((vals[sel], (rows[sel], cols[sel] - nv)), shape=(nv, n_p))
+            gtg = (gtg.T @ gtg).tocoo()
+            inv = rcm_order(gtg.row, gtg.col, n_p)
+            upper, index, kd = upper_band_layout(gtg.row, gtg.col, inv)
+            band = np.zeros((kd + 1, n_p), order="F")
+            mk.fill_band(band, index, gtg.data[upper])
+            chol, info = dpbtrf(band, lower=0, overwrite_ab=1)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"pressure Laplacian not positive definite ({info})")
+            perm = np.empty(n_p, dtype=np.int64)
+            perm[inv] = np.arange(n_p)
+            self._gtg = (chol, perm)
         r = f[:nv] - velocity_product(rows, cols, vals, nv, u)
-        return self._gtg.solve(self._G.T @ r)
+        chol, perm = self._gtg
+        g = transpose_product(*self._G, r, len(perm))
+        z, info = dpbtrs(chol, g[perm], lower=0, overwrite_b=1)
+        return sk.unpermute(z, perm)
 

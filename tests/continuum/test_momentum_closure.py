@@ -216,3 +216,23 @@ def test_scene_6_1_courant_limited_full_discharge_runs_to_the_end():
     assert out.sum() / initial.sum() == pytest.approx(0.2707 / 0.3119, rel=0.02)
     assert res.stats["species_phi_mismatch"] < 1e-12
     assert res.final.min() >= -1e-13 * grid.volume.max()
+
+
+def test_two_rate_step_halves_the_momentum_solves_and_keeps_the_outlet():
+    """momentum.cfl = 1 (the velocity field updated at Courant number 1, the transport in
+    sub-steps at 1/2, `momentum_closure` "Time step") against 1/2, scene 6.3 on a 9 x 35 mesh
+    (cut cells) over 60 s at the Courant-limited step: about half the momentum steps, sub-steps
+    in almost all of them, every species conserved, and the outlet volume of each species the
+    same to 1e-3 (measured 7.7e-5)."""
+    runs = {}
+    for cfl in (0.5, 1.0):
+        case = small_case("conical_ternary_6_3", n_r=9, n_z=35,
+                          **{"time.max_step_s": 1.0, "momentum.cfl": cfl})
+        _, res = run(case, 60.0)
+        initial, final, out, lost = balance(res)
+        assert np.all(np.abs(initial - final - out - lost) < 1e-12 * initial)
+        runs[cfl] = (res.stats, out)
+    fast, slow = runs[1.0][0], runs[0.5][0]
+    assert fast["steps"] < 0.6 * slow["steps"]
+    assert fast["steps_with_transport_substeps"] > 0.8 * fast["steps"]
+    assert np.all(np.abs(runs[1.0][1] / runs[0.5][1] - 1.0) < 1e-3)

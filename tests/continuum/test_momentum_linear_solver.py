@@ -78,3 +78,30 @@ def test_stream_function_basis_spans_the_divergence_free_fields_of_a_cut_cone():
     assert np.linalg.matrix_rank(D) == n_p
     assert n_nodes == n_v - n_p
     assert np.linalg.matrix_rank(Z) == n_nodes
+
+
+def test_velocity_block_is_symmetric_on_cut_cells_so_the_reduced_solve_is_cholesky():
+    """The viscous coupling between two face CVs is one number for both (the corner surface
+    between a cut radial face and the open face above it takes the mean of their areas), so
+    the velocity block K of the coupled matrix is symmetric on a cone with cut cells, for any
+    positive viscosity and density field; the null-space solve then factorises Z^T K Z by
+    band Cholesky."""
+    hopper = Hopper(0.4, 0.3, 0.5, 0.04, 0.04)
+    grid = build_grid(hopper, FillSurface(0.6, 0.0, 0.4), 9, 20)
+    ur_id, uz_id, p_id, n = mk.number_unknowns(grid.area_r, grid.area_z, grid.volume)
+    n_v = n - int(np.count_nonzero(p_id >= 0))
+    rng = np.random.default_rng(3)
+    mu = 10.0 ** rng.uniform(-5, 6, grid.shape)
+    rho = rng.uniform(1.0, 1500.0, grid.shape)
+    rows, cols, vals, _ = mk.assemble(
+        grid.r_faces, grid.dr, grid.dz, grid.area_r, grid.area_z, grid.volume, ur_id, uz_id,
+        p_id, n, mu, rho, 1e-2, np.zeros(ur_id.shape), np.zeros(uz_id.shape),
+        np.zeros(grid.n_r), np.zeros(grid.n_r))
+    sel = (rows < n_v) & (cols < n_v)
+    K = np.zeros((n_v, n_v))
+    np.add.at(K, (rows[sel], cols[sel]), vals[sel])
+    assert np.abs(K - K.T).max() <= 1e-14 * np.abs(K).max()
+    solver = ns.NullSpaceSolver(ur_id, uz_id, p_id, grid.area_r, grid.area_z, n_v,
+                                -1e-3 * grid.outlet_area / grid.outlet_area.sum())
+    solver.factor(rows, cols, vals)
+    assert solver.symmetric and not solver.use_splu
