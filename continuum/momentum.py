@@ -129,7 +129,6 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 from scipy.linalg.lapack import dgbtrf, dgbtrs
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu
 
 from continuum import momentum_kernels as mk
@@ -327,12 +326,8 @@ class MomentumSolver:
                         and np.array_equal(cols, self._pattern[1]))):
             self._pattern = (rows.copy(), cols.copy())
             n = self.n_unknowns
-            pat = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
-            perm = reverse_cuthill_mckee((pat + pat.T).tocsr(), symmetric_mode=True)
-            inv = np.empty(n, dtype=np.int64)
-            inv[perm] = np.arange(n)
             self._perm, self._kl, self._ku, self._band_index = mk.band_layout(
-                rows, cols, inv.astype(np.int64))
+                rows, cols, ns.rcm_order(rows, cols, n))
             if (self.linear_solver == "auto"
                     and 8 * (2 * self._kl + self._ku + 1) * n > BANDED_MAX_BYTES):
                 self.linear_solver = "splu"
