@@ -17,9 +17,10 @@ coupled solution satisfies it, and Z^T K Z is non-singular where K's symmetric p
 positive definite: mass and viscous terms, diagonally dominant), so the velocities equal the
 coupled LU's to round-off (tests/continuum/test_momentum_nullspace.py). Why: the reduced
 matrix has one unknown per free node instead of three per cell (6.3's mesh: 1.4e3 against 3.3e3
-unknowns, half-band 41 against 53), so its band LU costs ~1/4 of the coupled one to factorise
-and its band (1.3 MB) stays in cache; the pressure, which only the viscosity law and the output
-need, is recovered when asked for (`pressure`).
+unknowns, half-band 34 against 53) and is symmetric positive definite (K is: mass and viscous
+terms, `momentum_kernels.assemble`), so a band Cholesky factorises it (6.3: 0.64 ms, against
+~5-7 ms for the coupled band LU) and its band (0.3 MB) stays in cache; the pressure, which only
+the viscosity law and the output need, is recovered when asked for (`pressure`).
 
 Which nodes carry an unknown. A face without a velocity unknown (axis, walls, cut faces of
 zero open area, the outlet faces whose velocity is prescribed) carries no flux in the
@@ -281,9 +282,11 @@ class NullSpaceSolver:
         self._gtg = None
 
     def factor(self, rows, cols, vals, band_max_bytes=np.inf):
-        """Z^T K Z from the coupled triplets, Jacobi-equilibrated, band LU (dgbtrf) in a
-        reverse Cuthill-McKee order, or SuperLU when the band storage would exceed
-        band_max_bytes (fine meshes: the band LU leaves the cache). The pattern (its duplicates
+        """Z^T K Z from the coupled triplets, Jacobi-equilibrated, in a reverse Cuthill-McKee
+        order: band Cholesky (dpbtrf) when it is symmetric (checked once, to
+        SYMMETRY_TOLERANCE: the assembly makes K symmetric), band LU (dgbtrf) otherwise or if
+        the Cholesky fails, SuperLU when the band storage would exceed band_max_bytes (fine
+        meshes: the band leaves the cache). The pattern (its duplicates
         summed), the order and the band positions are computed once; the coupled pattern is
         fixed (`momentum_kernels.assemble`)."""
         rr, rc, rv = reduced_triplets(rows, cols, vals, self.n_velocity, self.z_node, self.z_val)
@@ -315,9 +318,11 @@ class NullSpaceSolver:
             mk.fill_band(self._band, self._sym_index, self._svals[self._upper])
             self._chol, info = dpbtrf(self._band, lower=0, overwrite_ab=1)
             if info != 0:
-                raise np.linalg.LinAlgError(f"reduced momentum matrix not positive definite "
-                                            f"(dpbtrf {info})")
-        else:
+                # not positive definite in floating point (a viscosity contrast far beyond the
+                # scenes'): band LU with pivoting from now on
+                self.symmetric = False
+                self._band = np.zeros((2 * self.kl + self.ku + 1, self.n_nodes), order="F")
+        if not self.use_splu and not self.symmetric:
             mk.fill_band(self._band, self._band_index, self._svals)
             self._lub, self._piv, info = dgbtrf(self._band, self.kl, self.ku, overwrite_ab=1)
             if info != 0:

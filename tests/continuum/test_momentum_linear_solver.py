@@ -3,6 +3,7 @@
 solve, by band LU or, when the band would be large (`momentum.BANDED_MAX_BYTES`), SuperLU."""
 
 import numpy as np
+from scipy.linalg.lapack import dpbtrf
 
 import continuum.momentum as momentum
 from continuum import momentum_kernels as mk
@@ -105,3 +106,17 @@ def test_velocity_block_is_symmetric_on_cut_cells_so_the_reduced_solve_is_choles
                                 -1e-3 * grid.outlet_area / grid.outlet_area.sum())
     solver.factor(rows, cols, vals)
     assert solver.symmetric and not solver.use_splu
+
+
+def test_failed_cholesky_falls_back_to_the_band_lu(monkeypatch):
+    """If the band Cholesky of the reduced system fails (not positive definite in floating
+    point), the null-space solve switches to the band LU and gives the same flow."""
+    calls = []
+
+    def refuse_first(band, lower=0, overwrite_ab=0):     # the first call: the reduced system
+        calls.append(band.shape)
+        return (band, 1) if len(calls) == 1 else dpbtrf(band, lower=lower)
+    monkeypatch.setattr(ns, "dpbtrf", refuse_first)
+    solver, *flow = run("nullspace")
+    assert not solver._ns.symmetric
+    assert same_flow((solver, *flow), run("banded"))
