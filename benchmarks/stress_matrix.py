@@ -127,6 +127,14 @@ CASES += [
      {**MOMENTUM, **times100(P62), "time.max_step_s": 1.0}, False),
     ("6.3 momentum, Courant-limited (max_step 1 s), full discharge", B63,
      {**MOMENTUM, "time.max_step_s": 1.0}, True),
+    # the two-rate step: velocity at Courant number 1, transport sub-stepped at 1/2
+    ("6.2 momentum, two-rate step (momentum.cfl 1), full discharge", B62,
+     {**MOMENTUM, "time.max_step_s": 1.0, "momentum.cfl": 1.0}, False),
+    ("6.3 momentum, two-rate step (momentum.cfl 1), full discharge", B63,
+     {**MOMENTUM, "time.max_step_s": 1.0, "momentum.cfl": 1.0}, False),
+    ("6.1 momentum, two-rate step, mu_max 1e9 Pa s, 20 s", C61,
+     {**MOMENTUM, "time.max_step_s": 1.0, "momentum.cfl": 1.0, "physics.mu_max_Pa_s": 1e9,
+      "time.end_time_s": 20.0}, False),
 ]
 
 
