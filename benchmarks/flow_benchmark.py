@@ -15,7 +15,6 @@ solver did) and its wall-time ratio to the default settings.
 """
 
 import argparse
-import csv
 import os
 import platform
 import sys
@@ -30,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 import numba  # noqa: E402
 import scipy  # noqa: E402
 
+from benchmarks.environment import write_table  # noqa: E402
 from continuum.case import load_case  # noqa: E402
 from continuum.coefficients_source import scene_coefficients  # noqa: E402
 from continuum.momentum_closure import build_momentum_grid, simulate_momentum  # noqa: E402
@@ -96,12 +96,7 @@ def main(argv=None):
                                                        / base["wall_median_s"], 2)
                 rows.append(dict(paper, **env))
                 print(rows[-1], flush=True)
-    out = ROOT / "results" / "benchmarks" / "flow.csv"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(rows[0]))
-        wr.writeheader()
-        wr.writerows(rows)
+    write_table(ROOT / "results" / "benchmarks" / "flow.csv", rows)
 
 
 if __name__ == "__main__":

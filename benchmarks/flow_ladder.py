@@ -306,10 +306,13 @@ def markdown():
              f"(~0.3 ms each on 6.2).", "",
              "Settings: paper = fixed 1e-3 s step and viscosity every step; default = 1e-3 s "
              "cap, viscosity every 20 steps; courant = time.max_step_s 1 (Courant number 0.5); "
-             "cfl 0.25 = the same at Courant number 0.25.", "",
+             "cfl 0.25 = the same at Courant number 0.25; fast = time.max_step_s 1 and "
+             "momentum.cfl 1 (velocity at Courant number 1, transport in sub-steps at 1/2). "
+             "The last column names the hash of the continuum/ sources each row ran: rows with "
+             "different hashes ran different code (errors between them mix both).", "",
              "| scene | mesh | setting | wall s | steps | median dt s | end s (vs paper, vs model) "
              "| width err max / mean | L2 vs finest: full / discharging | L2 vs paper mode, same "
-             "mesh: full / discharging | volume balance | CPU, date, load |",
+             "mesh: full / discharging | volume balance | CPU, date, load, code |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         stat = "" if r["wall_time_stat"] == "single run" else " (med 3)"
@@ -323,7 +326,7 @@ def markdown():
             f"{_f(r['outlet_l2_vs_paper_mode_same_mesh'], '.2e')} / "
             f"{_f(r['outlet_l2_vs_paper_mode_discharging'], '.2e')} | "
             f"{_f(r['volume_balance_rel_error'], '.1e')} | "
-            f"{r['cpu'].split()[0]}, {r['date']}, {r['load_average_1min']} |")
+            f"{r['cpu'].split()[0]}, {r['date']}, {r['load_average_1min']}, {r['code_hash']} |")
     lines += ["", "Finest run per scene (the L2 reference): " + ", ".join(
         sorted({f"{r['scene']}: {r['finest_run']}" for r in rows if r["finest_run"]})) + ".", ""]
     lines += ["Speed-up over the paper mode on the same mesh (wall-time ratio; only between rows "
@@ -336,6 +339,10 @@ def markdown():
         if paper["cpu"] != r["cpu"]:
             lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: - (the paper-mode "
                          f"row was measured on another machine)")
+            continue
+        if paper["code_hash"] != r["code_hash"]:
+            lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: - (the paper-mode "
+                         f"row ran other code)")
             continue
         lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: "
                      f"{float(paper['wall_time_s']) / float(r['wall_time_s']):.1f}x "

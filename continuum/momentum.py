@@ -470,6 +470,17 @@ class MomentumSolver:
         self.mu_mean = (float((weight * mu_gran).sum() / weight.sum()) if weight.sum() > 0
                         else self.params.mu_max)
 
+    @property
+    def linear_solve(self):
+        """Which solve runs: 'null-space band Cholesky', 'null-space band LU', 'null-space
+        SuperLU', 'coupled band LU' or 'coupled SuperLU' (before the first step: the choice)."""
+        if self._ns is None:
+            return "coupled SuperLU" if self.linear_solver == "splu" else "coupled band LU"
+        if getattr(self._ns, "use_splu", False):
+            return "null-space SuperLU"
+        return ("null-space band LU" if getattr(self._ns, "symmetric", True) is False
+                else "null-space band Cholesky")
+
     def cell_speed(self):
         """Speed |u| at cell centres, m/s."""
         return mk.cell_speed(self.u_r, self.u_z, self.bottom_speed)

@@ -693,6 +693,7 @@ def simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times=
     initial_solids = float(np.sum(packing * grid.fill * volume))
     stats = {
         "closure": "momentum", "steps": int(n_rec), "factorisations": int(solver.n_factorisations),
+        "linear_solve": solver.linear_solve,
         "wall_time_s": time.perf_counter() - start,
         "max_step_s": float(steps.max()) if n_rec else 0.0,
         "min_step_s": float(steps.min()) if n_rec else 0.0,

@@ -235,4 +235,5 @@ def test_two_rate_step_halves_the_momentum_solves_and_keeps_the_outlet():
     fast, slow = runs[1.0][0], runs[0.5][0]
     assert fast["steps"] < 0.6 * slow["steps"]
     assert fast["steps_with_transport_substeps"] > 0.8 * fast["steps"]
+    assert fast["linear_solve"] == slow["linear_solve"] == "null-space band Cholesky"
     assert np.all(np.abs(runs[1.0][1] / runs[0.5][1] - 1.0) < 1e-3)
