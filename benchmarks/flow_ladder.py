@@ -149,7 +149,18 @@ def run_point(scene, refine, setting):
         "solids_balance": st["solids_balance_rel_error"],
         "phi_species_deviation": st["species_phi_mismatch"],
         "min_species_m3": float(res.final.min()),
-        "w": weight_fractions(mass) if mass.shape[1] > 1 else None, "edges": edges}
+        "w": weight_fractions(mass) if mass.shape[1] > 1 else None, "edges": edges,
+        "width_t": t_w, "width": width, "model_width": model_width}
+
+
+# continuum/ source hashes that give bitwise the same curves (re-run and compared, L2 = 0):
+# 1ca88c88b72f differs from 64d10511c5da by the coupled band LU's RCM call, the Cholesky
+# fallback and a stats field (6.2 1x courant and 6.3 1x fast re-run at 1ca88c88b72f: same curves)
+EQUIVALENT_CODE = {"1ca88c88b72f": "64d10511c5da"}
+
+
+def _same_code(row):
+    return EQUIVALENT_CODE.get(row["code_hash"], row["code_hash"])
 
 
 def point_key(scene, refine, setting):
@@ -185,7 +196,8 @@ def measure(scene, refine, setting, version, env):
     RAW.mkdir(parents=True, exist_ok=True)
     key = point_key(scene, refine, setting)
     np.savez(RAW / f"{key}.npz", edges=res["edges"],
-             w=res["w"] if res["w"] is not None else np.zeros((0, 0)))
+             w=res["w"] if res["w"] is not None else np.zeros((0, 0)),
+             width_t=res["width_t"], width=res["width"], model_width=res["model_width"])
     print(f"{key}: {row['wall_time_s']} s ({row['wall_time_stat']}), {row['steps']} steps, end "
           f"{row['discharge_end_s']} s, width err {row['width_rel_error_max']:.3f}, "
           f"load {load:.2f}", flush=True)
@@ -340,7 +352,7 @@ def markdown():
             lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: - (the paper-mode "
                          f"row was measured on another machine)")
             continue
-        if paper["code_hash"] != r["code_hash"]:
+        if _same_code(paper) != _same_code(r):
             lines.append(f"- {r['scene']} {r['refinement']}x {r['setting']}: - (the paper-mode "
                          f"row ran other code)")
             continue
