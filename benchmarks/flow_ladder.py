@@ -195,9 +195,10 @@ def measure(scene, refine, setting, version, env):
            **env}
     RAW.mkdir(parents=True, exist_ok=True)
     key = point_key(scene, refine, setting)
-    np.savez(RAW / f"{key}.npz", edges=res["edges"],
-             w=res["w"] if res["w"] is not None else np.zeros((0, 0)),
+    tmp = RAW / f"{key}.tmp.npz"               # atomic: an interrupted write leaves the old file
+    np.savez(tmp, edges=res["edges"], w=res["w"] if res["w"] is not None else np.zeros((0, 0)),
              width_t=res["width_t"], width=res["width"], model_width=res["model_width"])
+    tmp.replace(RAW / f"{key}.npz")
     print(f"{key}: {row['wall_time_s']} s ({row['wall_time_stat']}), {row['steps']} steps, end "
           f"{row['discharge_end_s']} s, width err {row['width_rel_error_max']:.3f}, "
           f"load {load:.2f}", flush=True)

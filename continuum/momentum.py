@@ -39,8 +39,8 @@ Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kern
   only when asked for (`MomentumSolver.p`: the viscosity update, the output; band Cholesky of
   the fixed pressure Laplacian G^T G). Same velocities as the coupled LU to ~1e-11 of Q,
   pressures to ~1e-13 (tests/continuum/test_momentum_linear_solver.py). Measured, one core
-  (AMD EPYC), a step with a factorisation / a step without: scene 6.3 (18 x 74, 1055 against
-  3313 unknowns, half-band 34 against 53) 1.6 / 0.26 ms (band LU of the reduced system; dpbtrf
+  (AMD EPYC), a step with a factorisation / a step without: scene 6.3 (18 x 74 before its
+  slivers were closed, 1055 against 3313 unknowns, half-band 34 against 53) 1.6 / 0.26 ms (band LU of the reduced system; dpbtrf
   0.64 ms against dgbtrf 2.2 ms on a band of this size) against 7.2 / 0.89 ms (coupled band
   LU); 6.1 at 2x (2376 against 7304 unknowns) 7.8 / 0.71 ms against 62 / 2.8 ms (coupled
   SuperLU). `linear_solver="banded"`

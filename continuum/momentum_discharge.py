@@ -162,7 +162,7 @@ def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=1
     n = 0
     while t < t_end - 1e-12:
         dt = min(dt, t_end - t)
-        F_r, F_z, u_r, u_z, p, mu_b, stats = solver.step(phi, t, dt)
+        F_r, F_z, stats = solver.advance(phi, t, dt)   # p only when asked for
         F_adv = F_z.copy()
         F_adv[-1] = np.maximum(F_z[-1], 0.0)             # air inflow carries no solids
         top_out = float(dt * np.sum(F_adv[-1] * phi[-1]))
