@@ -117,7 +117,8 @@ F_z[0] the outlet flux (negative, out), F_z[n_z] the flux through the open top (
 air enters). They are what `continuum.advection` takes. `critical_time` is the stagnant-zone
 model's T_c field: sub-cell samples (`flowing_fraction.SubcellCriticalTime`, built by
 `viscosity.critical_time_field`), from which each cell's flowing fraction f(t) sets its
-viscosity (`continuum.viscosity`), or one T_c per cell, (n_z, n_r) s, the whole-cell switch
+viscosity (`continuum.viscosity`; of the material in partly filled cells, phi / phi_fill of
+the cell lying at its bottom), or one T_c per cell, (n_z, n_r) s, the whole-cell switch
 (inf for "never flows"). `solver.critical_time` is the onset time of each cell, (n_z, n_r) s,
 from which f > 0, and stats["flowing"] the cells with f > 0 at t + dt; `flowing_fraction` holds
 the f of the factorised matrix. Divergence (NaN, phi out of [0, phi_max], a growing linear residual or a flux
@@ -291,8 +292,9 @@ class MomentumSolver:
     def viscosity(self, phi, t):
         """(mu_gran, mu_b, flowing mask, mean flowing mu, flowing fraction) from the current p
         and strain rate."""
+        fill = np.minimum(phi / self.outlet_packing, 1.0)     # material share of each cell
         return pseudo_viscosity(self.params, self._tc, t, phi, self.grid.volume,
-                                self.p, self.gamma_dot)
+                                self.p, self.gamma_dot, fill)
 
     def max_time_step(self):
         """Time step for the next transport step, s: CFL-limited, at most max_step."""

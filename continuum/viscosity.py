@@ -54,6 +54,9 @@ Choices the paper leaves open, and why:
 * The band lies on the stagnant side of the T_c boundary (cells with f = 0), so the flowing
   region is the T_c <= t region of the stagnant-zone model to within the sub-cell sampling; the
   paper says only "thin"; one cell is the default.
+* f is the flowing share of the cell's *material* (`flowing_fraction`, "Partly filled
+  cells"): at the crater surface the air part of a cell has passed its T_c, the material under
+  it has not.
 * A critical-time field given as one value per cell (an (n_z, n_r) array, e.g. T_c at the
   centroids) is the whole-cell switch, f = 1 where t >= T_c, else 0.
 """
@@ -154,19 +157,22 @@ def bulk_viscosity(phi, mu_gran, mu_air, mu_b):
             mu_b[j, i] = phi[j, i] * mu_gran[j, i] + (1.0 - phi[j, i]) * mu_air
 
 
-def flowing_fraction(critical_time, t, volume):
-    """Flowing fraction f (n_z, n_r) at time t (s): from a SubcellCriticalTime, or 1 where
-    t >= T_c for one T_c per cell (an (n_z, n_r) array)."""
+def flowing_fraction(critical_time, t, volume, fill=None):
+    """Flowing fraction f (n_z, n_r) at time t (s): from a SubcellCriticalTime (of the
+    material, with `fill` its share of each cell's open volume; `flowing_fraction`), or 1 where
+    t >= T_c for one T_c per cell (an (n_z, n_r) array: the whole-cell switch, fill unused)."""
     if isinstance(critical_time, SubcellCriticalTime):
-        return critical_time.fraction(t)
+        return critical_time.fraction(t, fill)
     return ((t >= critical_time) & (volume > 0.0)).astype(float)
 
 
-def pseudo_viscosity(params, critical_time, t, phi, volume, p, gamma_dot):
+def pseudo_viscosity(params, critical_time, t, phi, volume, p, gamma_dot, fill=None):
     """Cell fields (mu_gran, mu_b, flowing, mu_mean, fraction) at time t (s) for solids fraction
     phi, bulk pressure p (Pa) and strain-rate magnitude gamma_dot (1/s), all (n_z, n_r) arrays;
-    `critical_time` a SubcellCriticalTime or one T_c per cell (s)."""
-    fraction = flowing_fraction(critical_time, float(t), volume)
+    `critical_time` a SubcellCriticalTime or one T_c per cell (s); `fill` (n_z, n_r): the
+    material's share of each cell's open volume, phi / phi_fill, for the flowing fraction of
+    the material (`flowing_fraction`; None: of the cell)."""
+    fraction = flowing_fraction(critical_time, float(t), volume, fill)
     mu_gran = np.empty_like(phi)
     mu_b = np.empty_like(phi)
     flowing = np.zeros(phi.shape, dtype=np.int64)

@@ -51,3 +51,79 @@ def test_fraction_matches_the_volume_fraction_in_a_cone():
         assert np.all((f > 0) == (ct.onset <= t))
     # monotone in time
     assert np.all(ct.fraction(0.25) >= ct.fraction(0.2))
+
+
+class Crater:
+    """T_c = (z_0 - z) / v: the model's surface comes down at v; above it (air) T_c <= t."""
+
+    def __init__(self, hopper, z0=0.6, v=1.0):
+        self.hopper, self.z0, self.v = hopper, z0, v
+
+    def critical_time(self, r, z):
+        return (self.z0 - np.asarray(z) + 0.0 * np.asarray(r)) / self.v
+
+
+def exact_material_fraction(grid, field, t, fill, n=4000):
+    """Flowing share of the lowest `fill` of each open cell's volume, by fine quadrature."""
+    out = np.zeros(grid.shape)
+    for j in range(grid.n_z):
+        z = grid.z_faces[j] + (np.arange(n) + 0.5) / n * grid.dz
+        wall = field.hopper.wall_radius(z)
+        for i in range(grid.n_r):
+            lo, hi = grid.r_faces[i], np.minimum(grid.r_faces[i + 1], wall)
+            area = np.clip(hi**2 - lo**2, 0, None)
+            if area.sum() <= 0:
+                continue
+            a = area / area.sum()
+            below = np.cumsum(a) - a                     # open-volume share under each slice
+            share = np.clip((fill[j, i] - below) / np.where(a > 0, a, 1.0), 0, 1)
+            r = np.sqrt(lo**2 + (np.arange(64)[:, None] + 0.5) / 64 * area[None, :])
+            reached = (field.critical_time(r, z[None, :]) <= t).mean(axis=0)
+            out[j, i] = np.sum(share * area * reached) / np.sum(share * area)
+    return out
+
+
+def test_material_under_the_crater_does_not_count_as_flowing():
+    """A partly filled cell whose material lies below the model's (horizontal) surface has
+    f = 0 though its air part has passed T_c; with its material reaching above the surface f
+    is the share above; full cells keep the whole-cell fraction."""
+    hopper = Hopper(0.4, 0.6, 0.0, 0.05, 0.05)
+    grid = build_grid(hopper, FillSurface(0.6, 0.0, 0.4), 2, 6)       # dz = 0.1 m
+    ct = sample_critical_time(Crater(hopper), grid)
+    t = 0.25                                   # model surface at z = 0.35, in row 3 (0.3-0.4)
+    whole = ct.fraction(t)
+    assert np.allclose(whole[3], 0.5) and np.all(whole[4:] == 1.0) and np.all(whole[:3] == 0.0)
+    assert np.array_equal(ct.fraction(t, np.ones(grid.shape)), whole)
+    for c, expected in ((0.25, 0.0), (0.5, 0.0), (0.75, 1.0 / 3.0), (1.0, 0.5)):
+        fill = np.ones(grid.shape)
+        fill[3] = c
+        f = ct.fraction(t, fill)
+        assert np.allclose(f[3], expected, atol=1e-12)
+        assert np.array_equal(np.delete(f, 3, axis=0), np.delete(whole, 3, axis=0))
+    # empty cells above the material: the limit fill -> 0, the bottom sub-row's share
+    fill = np.zeros(grid.shape)
+    assert np.array_equal(ct.fraction(t, fill), whole)
+
+
+def test_material_fraction_matches_quadrature_in_a_cone():
+    """The slanted boundary of `Field` in cut cone cells, random fills: the flowing share of the
+    lowest fill of the open volume, against fine quadrature. Error: the midpoint rule's 1/16
+    per sub-row, plus the sub-row the material's top cuts, which counts with its own share
+    (at most its weight, 1/8 of the open volume in a full cell, over fill). Measured: max
+    0.023, mean 1e-3; the whole-cell fraction (fill ignored) is off by up to 0.15 here."""
+    hopper = Hopper(0.4, 0.3, 0.3, 0.05, 0.05)
+    grid = build_grid(hopper, FillSurface(0.6, 0.0, 0.4), 8, 12)
+    field = Field(hopper)
+    ct = sample_critical_time(field, grid)
+    open_cell = grid.volume > 0
+    # cells the sliver rule keeps at their centroid sample have no sub-rows
+    rows = open_cell & (ct.row_weight.sum(axis=2) > 0)
+    fill = np.random.default_rng(3).uniform(0.3, 1.0, grid.shape)
+    bound = 1.0 / 16 + ct.row_weight.max(axis=2) / fill
+    for t in (0.1, 0.2, 0.3):
+        f = ct.fraction(t, fill)
+        exact = exact_material_fraction(grid, field, t, fill)
+        err = np.abs(f - exact)[rows]
+        assert np.all(err <= bound[rows] + 1e-12)
+        assert err.max() < 1.0 / 16 and err.mean() < 0.005
+        assert np.all((f >= 0) & (f <= 1))
