@@ -6,11 +6,18 @@
 """
 
 import argparse
+import os
 import sys
 
-import yaml
+# One BLAS thread unless the caller says otherwise (before numpy loads OpenBLAS): the momentum
+# closure's band solves are too small to gain from threads, and two runs side by side on two
+# cores, each with OpenBLAS's default of one busy-waiting thread per core, took 20x longer
+# (210 s against 11 s for 30 s of scene 6.1). Snakemake sets it to the job's threads anyway.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from continuum.case import CaseError, load_case
+import yaml  # noqa: E402
+
+from continuum.case import CaseError, load_case  # noqa: E402
 
 
 def _overrides(pairs):

@@ -30,7 +30,11 @@ Diagnostics (every `sample_every` steps):
   cell-centred speed averages in a face shared with the flowing zone;
 * width of the flowing zone at a height: 2 r where the cell speed falls below
   `flow_threshold` (default 1e-2; also recorded at 1e-3) times the outlet speed, by linear
-  interpolation between ring centres. Two ways to reach a height between two rows:
+  interpolation between ring centres. The zone is everything inside the stagnant material, as
+  the stagnant-zone model's width is: a cell holding mostly air (phi <= phi_max / 2: above the
+  crater's surface, when the crater comes down through the height) counts as inside it,
+  whatever the speed of its air (on 6.3's 4x mesh the calm air over the crater cut the width
+  measured at 1.025 m to a third for 7 s). Two ways to reach a height between two rows:
     - "width", "width_1e-3": threshold on the rows' speeds interpolated linearly in z (the
       first estimator); where the boundary radius changes fast with z (the crater cone crosses
       a row: 1.5 cells of radius per row at 34 degrees) the threshold, small against the
@@ -117,6 +121,8 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
     speed = solver.cell_speed()
     material = phi > 0.5 * max_packing
     stagnant = material & ~flowing
+    air = (grid.volume > 0.0) & ~material
+    inside = np.where(air, np.maximum(speed, u_out), speed)      # air is not stagnant
     band = band_cells(flowing)
     ratio = speed[stagnant].max() / u_out if stagnant.any() else 0.0
     outside = stagnant & ~band
@@ -124,15 +130,15 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
     # the level still holds a stagnant annulus while the wall ring is filled there
     j_lvl = int(np.searchsorted(grid.z_faces, width_height) - 1)
     if phi[min(j_lvl + 1, grid.n_z - 1), -1] > 0.5 * max_packing:
-        lvl = level_speed(speed, grid, width_height)
+        lvl = level_speed(inside, grid, width_height)
         w = speed_width(lvl, grid.r_centers, flow_threshold * u_out)
         w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
         wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
                          grid.r_centers, 0.5)
         wr = level_rows(lambda row: speed_width(row, grid.r_centers, flow_threshold * u_out),
-                        speed, grid, width_height)
+                        inside, grid, width_height)
         wr3 = level_rows(lambda row: speed_width(row, grid.r_centers, 1e-3 * u_out),
-                         speed, grid, width_height)
+                         inside, grid, width_height)
         ring = grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2
         wf = level_rows(lambda row: 2.0 * np.sqrt(np.dot(row, ring)),
                         solver.flowing_fraction, grid, width_height)

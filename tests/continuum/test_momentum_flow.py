@@ -186,6 +186,32 @@ def test_relax_onset_softens_a_newly_flowing_cell_geometrically():
     assert np.all(relaxed > jump) and np.all(relaxed < prev[crossing])
 
 
+def test_width_counts_the_air_over_the_crater_as_inside_the_flowing_zone():
+    """flow_diagnostics' width at a height the crater has come down through: calm air near the
+    axis (its speed far below the threshold), a ring of flowing material, stagnant material to
+    the wall. The width is the flowing material's outer edge (as the stagnant-zone model's
+    width is the stagnant material's inner edge), not 0 from the slow air on the axis."""
+    from types import SimpleNamespace
+    from continuum.momentum_discharge import flow_diagnostics, speed_width
+    hopper = Hopper(0.5, 1.0, 0.0, 0.05, 0.05)
+    grid = build_grid(hopper, FillSurface(1.0, 0.0, 0.5), 10, 10)       # dr = 0.05, dz = 0.1
+    speed = np.full(grid.shape, 1e-6)                 # stagnant material
+    speed[:, 3:6] = 0.5                               # flowing ring, rings 3-5
+    phi = np.full(grid.shape, PHI_MAX)
+    phi[:, :3] = 0.0                                  # air over the crater, rings 0-2
+    speed[:, :3] = 1e-7                               # calm
+    flowing = np.zeros(grid.shape, bool)
+    flowing[:, :6] = True
+    solver = SimpleNamespace(grid=grid, outlet_speed=1.0, cell_speed=lambda: speed,
+                             flowing_fraction=flowing.astype(float))
+    d = flow_diagnostics(solver, phi, flowing, 0.5, PHI_MAX)
+    edge = speed_width(np.r_[1.0, 1.0, 1.0, speed[5, 3:]], grid.r_centers, 1e-3)
+    assert 2 * grid.r_centers[5] < d["width_1e-3"] < 2 * grid.r_centers[6]
+    assert d["width_1e-3"] == pytest.approx(edge, rel=1e-12)
+    assert d["width_rows_1e-3"] == pytest.approx(edge, rel=1e-12)
+    assert d["width"] > 2 * grid.r_centers[5]
+
+
 @functools.lru_cache(maxsize=1)
 def scene_6_1_run():
     """cases/consistency_6_1.yaml with the momentum closure on the paper's 14 x 40 mesh plus 4
@@ -219,10 +245,12 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     7.7e-4 every 25 steps, results/benchmarks/flow_scene_6_1_fine25.json: the sub-cell flowing
     fraction, `continuum.flowing_fraction`); discharge end within 8% of the stagnant-zone
     model's 276.2 s (measured 276.2 s). Also: the flowing region the solver's viscosity uses
-    (the flowing fraction f of the sub-cell T_c samples) has the model's width at 0.47 m within
-    8% for t <= 160 s (measured 2.5%; the whole-cell switch at the centroid: 9.0%). That is the
-    stagnant boundary as the paper's solver draws it (its Fig 8, from the T_c switch), not the
-    velocity-defined width, which misses (test_scene_6_1_full_discharge)."""
+    (the flowing fraction f of the sub-cell T_c samples, of the material in partly filled
+    cells) has the model's width at 0.47 m within 8% for t <= 160 s, and within 2% (measured
+    0.8%; 2.5% when f counted the air part of the crater's surface cells as flowing, 9.0% with
+    the whole-cell switch at the centroid). That is the stagnant boundary as the paper's solver
+    draws it (its Fig 8, from the T_c switch), not the velocity-defined width, which misses
+    (test_scene_6_1_full_discharge)."""
     from continuum.momentum_discharge import discharge_end
     case, model, res, t, diag = scene_6_1_run()
     initial = res.initial.sum()
@@ -249,6 +277,7 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     cmp_ = (t <= 160) & (t > reach) & np.isfinite(wf) & np.isfinite(model_w)
     assert cmp_.sum() > 100
     assert np.all(np.abs(wf[cmp_] / model_w[cmp_] - 1) < 0.08)
+    assert np.all(np.abs(wf[cmp_] / model_w[cmp_] - 1) < 0.02)
 
 
 @pytest.mark.slow
