@@ -120,8 +120,9 @@ model's T_c field: sub-cell samples (`flowing_fraction.SubcellCriticalTime`, bui
 viscosity (`continuum.viscosity`; of the material in partly filled cells, phi / phi_fill of
 the cell lying at its bottom), or one T_c per cell, (n_z, n_r) s, the whole-cell switch
 (inf for "never flows"). `solver.critical_time` is the onset time of each cell, (n_z, n_r) s,
-from which f > 0, and stats["flowing"] the cells with f > 0 at t + dt; `flowing_fraction` holds
-the f of the factorised matrix. Divergence (NaN, phi out of [0, phi_max], a growing linear residual or a flux
+from which f > 0 is possible, and stats["flowing"] the cells past their onset at t + dt (some
+sub-cell sample reached; f of the material can still be 0 at the crater surface);
+`flowing_fraction` holds the f of the factorised matrix. Divergence (NaN, phi out of [0, phi_max], a growing linear residual or a flux
 imbalance) raises `MomentumDivergence` naming the time, the cell and the quantity.
 """
 

@@ -23,11 +23,12 @@ Coupling, per step of length dt (s):
 Diagnostics (every `sample_every` steps):
 * outlet: volume rate (m^3/s, Q by construction) and bulk-material rate = solids rate / phi_max;
 * stagnant speed ratio: largest cell speed among stagnant cells holding material (phi >
-  phi_max / 2), over the outlet speed Q / A_out. Stagnant: the flowing fraction is zero (no
-  sub-cell sample of T_c has been reached, `continuum.flowing_fraction`; with one T_c per cell,
-  T_c > t), i.e. not in the solver's `flowing` mask; a partly flowing cell is not stagnant.
-  Also excluding the transition band (cells face-adjacent to flowing cells), where the
-  cell-centred speed averages in a face shared with the flowing zone;
+  phi_max / 2), over the outlet speed Q / A_out. Stagnant: the flowing fraction of the
+  solver's viscosity is zero (no sub-cell sample of T_c under the cell's material has been
+  reached, `continuum.flowing_fraction`; with one T_c per cell, T_c > t); a partly flowing cell
+  is not stagnant, a surface cell whose air part only has passed T_c is. Also excluding the
+  transition band (cells face-adjacent to flowing cells), where the cell-centred speed
+  averages in a face shared with the flowing zone;
 * width of the flowing zone at a height: 2 r where the cell speed falls below
   `flow_threshold` (default 1e-2; also recorded at 1e-3) times the outlet speed, by linear
   interpolation between ring centres. The zone is everything inside the stagnant material, as
@@ -110,7 +111,8 @@ def band_cells(flowing):
 
 
 def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_threshold=1e-2):
-    """The issue-3 numbers of the solver's current velocity field (module docstring):
+    """The issue-3 numbers of the solver's current velocity field (module docstring);
+    `flowing`: the solver's onset mask (stats["flowing"]), for width_mask:
     stagnant_ratio, stagnant_ratio_outside_band (speed over the outlet speed Q / A_out at s = 1),
     width, width_1e-3 (speed thresholds flow_threshold and 1e-3 of the outlet speed) and
     width_mask (the flowing mask), width_rows, width_rows_1e-3 (row widths interpolated in z) and
@@ -120,10 +122,11 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
     u_out = solver.outlet_speed
     speed = solver.cell_speed()
     material = phi > 0.5 * max_packing
-    stagnant = material & ~flowing
+    moving = solver.flowing_fraction > 0.0          # f of the viscosity (flowing: T_c onset)
+    stagnant = material & ~moving
     air = (grid.volume > 0.0) & ~material
     inside = np.where(air, np.maximum(speed, u_out), speed)      # air is not stagnant
-    band = band_cells(flowing)
+    band = band_cells(moving)
     ratio = speed[stagnant].max() / u_out if stagnant.any() else 0.0
     outside = stagnant & ~band
     ratio_out = speed[outside].max() / u_out if outside.any() else 0.0
