@@ -32,12 +32,14 @@ Diagnostics (every `sample_every` steps):
 * width of the flowing zone at a height: 2 r where the cell speed falls below
   `flow_threshold` (default 1e-2; also recorded at 1e-3) times the outlet speed, by linear
   interpolation between ring centres. The zone is everything inside the stagnant material, as
-  the stagnant-zone model's width is: a cell holding mostly air (phi <= phi_max / 2: above the
-  crater's surface, when the crater comes down through the height) counts as inside it,
-  whatever the speed of its air (on 6.3's 4x mesh the calm air over the crater cut the width
-  measured at 1.025 m to a third for 7 s). Two ways to reach a height between two rows:
+  the stagnant-zone model's width is: air (phi <= phi_max / 2; above the crater's surface, when
+  the crater comes down through the height) counts as inside it, whatever the speed of the air
+  (on 6.3's 4x mesh the calm air over the crater cut the width measured at 1.025 m to a third
+  for 7 s). Two ways to reach a height between two rows:
     - "width", "width_1e-3": threshold on the rows' speeds interpolated linearly in z (the
-      first estimator); where the boundary radius changes fast with z (the crater cone crosses
+      first estimator; air where phi interpolated the same way is < phi_max / 2: a cell of
+      the row above that is air while the one below is full puts the surface above the
+      level, not at it); where the boundary radius changes fast with z (the crater cone crosses
       a row: 1.5 cells of radius per row at 34 degrees) the threshold, small against the
       channel speed, picks the wider row's extent, so this estimator leans to the wider row;
     - "width_rows", "width_rows_1e-3": each row's width at the threshold, interpolated
@@ -125,7 +127,6 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
     moving = solver.flowing_fraction > 0.0          # f of the viscosity (flowing: T_c onset)
     stagnant = material & ~moving
     air = (grid.volume > 0.0) & ~material
-    inside = np.where(air, np.maximum(speed, u_out), speed)      # air is not stagnant
     band = band_cells(moving)
     ratio = speed[stagnant].max() / u_out if stagnant.any() else 0.0
     outside = stagnant & ~band
@@ -133,7 +134,13 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
     # the level still holds a stagnant annulus while the wall ring is filled there
     j_lvl = int(np.searchsorted(grid.z_faces, width_height) - 1)
     if phi[min(j_lvl + 1, grid.n_z - 1), -1] > 0.5 * max_packing:
-        lvl = level_speed(inside, grid, width_height)
+        # air at the level where phi interpolated to it is below phi_max / 2 (the surface of
+        # a column crossing the level, not the air of the row above it)
+        lvl_air = ((level_speed(phi, grid, width_height) < 0.5 * max_packing)
+                   & (level_speed((grid.volume > 0.0) * 1.0, grid, width_height) > 0.5))
+        lvl = level_speed(speed, grid, width_height)
+        lvl = np.where(lvl_air, np.maximum(lvl, u_out), lvl)          # air is not stagnant
+        inside = np.where(air, np.maximum(speed, u_out), speed)
         w = speed_width(lvl, grid.r_centers, flow_threshold * u_out)
         w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
         wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
