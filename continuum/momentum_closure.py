@@ -92,38 +92,28 @@ the grid full; where the flow lifts the surface (the stagnant annulus creeps, th
 bulges at the channel edge) that material would leave through the open top. `mesh.headroom_cells`
 rows of air above the domain (same dz, wall extended) keep it inside.
 
-Scene 6.1 (cases/consistency_6_1.yaml, 14 x 40 + 4 air rows, 304 s; numbers in
-results/benchmarks/flow_scene_6_1.json):
-* Outlet solids rate: Q to 2e-11 from the channel reaching the surface until 270.5 s, after the
-  stagnant-zone model's crater apex reaches the outlet plane (268.8 s of its 276.2 s end: no
-  material left above the orifice). Without the avalanche (momentum.avalanche = false) it left
-  Q at 228.7 s and fell to 0.66-0.84 Q: the momentum crater grew steeper than the repose angle
-  near the outlet (its apex ran ahead of the model's), a diluted axis column joined the crater's
-  air to the outlet, and air in that column (mu ~ 0.1-1 Pa s) is far less viscous than the
-  material around the channel base (10^2-10^3.4 Pa s), so the outlet drew air rather than
-  solids from the slopes; compaction (0.2 m/s) refilled the column too slowly. With the
-  avalanche donors restricted to flowing cells (T_c <= t) the rate held to 256.7 s: the crater
-  rim stood at twice the repose slope against whole cells still stagnant by their centroid T_c
-  (the model's boundary crossing the surface inside them); hence donors are all but the dead
-  zone. From 270.5 s the outlet rings dilute (speed-up at its bound 2) and the rate falls
-  (0.78 Q at 271 s, 0.44 Q at 276 s): the last material slides in from beside a 1.4-ring-wide
-  orifice, which the mesh resolves with one cell row. The end of discharge (rate below Q / 2)
-  is 274.7 s, -0.5% of the model's 276.2 s; the paper's 250 s is 9.9% earlier: with Table 1's
-  Q and the scene's volume the model's own end is 276.2 s (dischargeable volume 0.2707 m^3 /
-  0.98e-3 m^3/s; the paper's end corresponds to 1.08e-3 m^3/s).
-* Stagnant speed: 9.5e-4 of the outlet speed at most, sampled every 250 steps as the benchmark
-  does (max at 6.25 s); sampled every 25 steps (flow_scene_6_1_fine25.json) 1.13e-3 at 4.6 s:
-  6 of 12001 samples above 1e-3, at 4.55-4.63 s and 6.27-6.30 s, all in band cells right after
-  a ring of cells crosses T_c (the band moves with it and its cells accelerate for ~0.1 s; the
-  cell-centred speed of a band cell averages in the face it shares with the flowing zone);
-  outside the band always, and after 20 s everywhere, below 6.5e-4. relax_onset (`momentum`)
-  halved those peaks (1.87e-3 without it).
-* Width at 0.47 m: max error 9.3% (at 4.5 s, width 0.26 m), mean 2.8% for t <= 160 s. The
-  flowing region is the T_c <= t region of the stagnant-zone model at cell centroids, whose own
-  width on this mesh is off by up to 9.0% (`width_tc_mask_rel_error_max_t_le_160`): a ring of
-  cells switches when the model's boundary passes its centroid, half a cell (0.012 m) inside its
-  outer face, and the velocity-defined width then follows the cell faces. The miss is this
-  whole-cell sampling of T_c (half a cell of a 0.26 m width), not the solver.
+Scene 6.1 (cases/consistency_6_1.yaml, 14 x 40 + 4 air rows, 304 s at the 1e-3 s cap; numbers
+in results/benchmarks/flow_scene_6_1.json, the README's table):
+* Outlet solids rate: Q to 2e-11 from the channel reaching the surface until the stagnant-zone
+  model's crater apex reaches the outlet plane (268.8 s of its 276.2 s end: no material left
+  above the orifice); it leaves Q +-1% at 270.0 s, when the outlet rings dilute (speed-up at its
+  bound 2) and the last material slides in from beside a 1.4-ring-wide orifice. Without the
+  avalanche (momentum.avalanche = false) it left Q at 228.7 s and fell to 0.66-0.84 Q: the
+  momentum crater grew steeper than the repose angle near the outlet, a diluted axis column
+  joined the crater's air to the outlet, and air in that column (mu ~ 0.1-1 Pa s) is far less
+  viscous than the material around the channel base (10^2-10^3.4 Pa s), so the outlet drew air
+  rather than solids from the slopes. With the avalanche donors restricted to flowing cells the
+  rate held only to 256.7 s; hence donors are all but the dead zone. End of discharge (rate
+  below Q / 2) 275.2 s, -0.35% of the model's; the paper's 250 s corresponds to 1.08e-3 m^3/s
+  with the scene's dischargeable volume (0.2707 m^3), not Table 1's 0.98e-3.
+* Stagnant speed (cells holding material whose flowing fraction is 0): 6.2e-4 of the outlet
+  speed at most, sampled every 250 steps; 7.7e-4 every 25 steps (flow_scene_6_1_fine25.json),
+  at 3.9 s, in a band cell right after a ring crosses T_c; outside the band below 5.7e-4.
+* Width at 0.47 m (speed above 1e-3 of the outlet speed, air counting as inside): max error
+  10.9% at 3.75 s, 8.3% around 7 s and from 150 s, mean 2.4% for t <= 160 s; a partly flowing
+  cell moves as a whole, so the boundary is resolved to half a cell (1.2 cm of a 0.25-0.45 m
+  width). The flowing region of the viscosity (the material's sub-cell fraction) is within 0.8%
+  of the model's; the Courant-limited step on the 2x mesh gives 4.9%, 4x 1.8%.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume below its round-off bound after the transport (`negative_species`:

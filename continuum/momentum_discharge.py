@@ -35,7 +35,9 @@ Diagnostics (every `sample_every` steps):
   the stagnant-zone model's width is: air (phi <= phi_max / 2; above the crater's surface, when
   the crater comes down through the height) counts as inside it, whatever the speed of the air
   (on 6.3's 4x mesh the calm air over the crater cut the width measured at 1.025 m to a third
-  for 7 s). Two ways to reach a height between two rows:
+  for 7 s); its speed is taken as the outlet speed, so where air meets stagnant material the
+  threshold is crossed next to the stagnant ring's centre: that boundary is placed to within a
+  cell, outwards. Two ways to reach a height between two rows:
     - "width", "width_1e-3": threshold on the rows' speeds interpolated linearly in z (the
       first estimator; air where phi interpolated the same way is < phi_max / 2: a cell of
       the row above that is air while the one below is full puts the surface above the

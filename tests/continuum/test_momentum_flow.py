@@ -283,15 +283,13 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): outlet "
                    "rate falls below Q after 270.0 s, inside the 5 s-before-the-model's-end window "
-                   "(the model's crater apex is below the outlet plane from 268.8 s; 12% at 271 s); "
-                   "velocity-defined width error up to 18% at 159.7 s (13% with the rows' widths "
-                   "interpolated; 8.3% in 5-150 s, 11% at 3.7 s; whole-cell switch: 9.3%): the "
-                   "cell-centred speed of a partly flowing cell counts the whole cell as moving (at "
-                   "3.7 s the 1e-3 threshold is 2x the creep of the next stagnant cell; from 157 s "
-                   "the crater slope crosses the upper 0.47 m row and its partly flowing surface "
-                   "cells slide at 6e-2 of the outlet speed; a cell's reach: with the Courant step "
-                   "the same width is within 5.5% on the 2x mesh and 1.8% on the 4x mesh, "
-                   "results/benchmarks/flow_ladder.md); end 276.2 s is +10.5% of the paper's "
+                   "(the model's crater apex is below the outlet plane from 268.8 s); "
+                   "velocity-defined width error up to 10.9% at 3.75 s (8.3% at 7 s and from "
+                   "150 s, 5.3% in 10-140 s): a partly flowing cell moves as a whole, and at "
+                   "3.75 s the 1e-3 threshold is 2x the creep of the next stagnant cell, so the "
+                   "boundary sits up to half a cell outside the model's; with the Courant step "
+                   "the same width is within 4.9% on the 2x mesh and 1.8% on the 4x mesh "
+                   "(results/benchmarks/flow_ladder.md); end 275.2 s is +10.1% of the paper's "
                    "250 s (the model's own end with Table 1's Q is 276.2 s)")
 def test_scene_6_1_full_discharge():
     """Issue 3 item 6 as written: rate to 5 s before the model's end, width at 0.47 m for
