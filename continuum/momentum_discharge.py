@@ -115,13 +115,12 @@ def band_cells(flowing):
 
 
 def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_threshold=1e-2):
-    """The issue-3 numbers of the solver's current velocity field (module docstring);
-    `flowing`: the solver's onset mask (stats["flowing"]), for width_mask:
+    """The issue-3 numbers of the solver's current velocity field (module docstring):
     stagnant_ratio, stagnant_ratio_outside_band (speed over the outlet speed Q / A_out at s = 1),
     width, width_1e-3 (speed thresholds flow_threshold and 1e-3 of the outlet speed) and
-    width_mask (the flowing mask), width_rows, width_rows_1e-3 (row widths interpolated in z) and
-    width_fraction (of the solver's flowing fraction), m, at `width_height` (NaN once the wall
-    ring there is empty)."""
+    width_mask (of `flowing`, the solver's onset mask stats["flowing"]), width_rows,
+    width_rows_1e-3 (row widths interpolated in z) and width_fraction (of the solver's flowing
+    fraction), m, at `width_height` (NaN once the wall ring there is empty)."""
     grid = solver.grid
     u_out = solver.outlet_speed
     speed = solver.cell_speed()

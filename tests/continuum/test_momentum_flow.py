@@ -212,6 +212,32 @@ def test_width_counts_the_air_over_the_crater_as_inside_the_flowing_zone():
     assert d["width"] > 2 * grid.r_centers[5]
 
 
+def test_stagnant_ratio_counts_material_the_viscosity_holds_still():
+    """A cell past its onset (some sub-cell sample reached: its air part, at the crater surface)
+    whose material's flowing fraction is 0 is stagnant for the stagnant-speed check; a cell with
+    f > 0 is not."""
+    from types import SimpleNamespace
+    from continuum.momentum_discharge import flow_diagnostics
+    hopper = Hopper(0.5, 1.0, 0.0, 0.05, 0.05)
+    grid = build_grid(hopper, FillSurface(1.0, 0.0, 0.5), 10, 10)
+    speed = np.full(grid.shape, 1e-6)
+    phi = np.full(grid.shape, PHI_MAX)
+    fraction = np.zeros(grid.shape)
+    fraction[:, :3] = 1.0
+    speed[:, :3] = 0.5                                # flowing channel
+    speed[5, 8] = 0.2                                 # onset passed, f = 0, moving
+    onset = fraction > 0
+    onset[5, 8] = True
+    solver = SimpleNamespace(grid=grid, outlet_speed=1.0, cell_speed=lambda: speed,
+                             flowing_fraction=fraction)
+    d = flow_diagnostics(solver, phi, onset, 0.25, PHI_MAX)
+    assert d["stagnant_ratio"] == pytest.approx(0.2)
+    assert d["stagnant_ratio_outside_band"] == pytest.approx(0.2)
+    fraction[5, 8] = 0.1                              # partly flowing: not stagnant
+    d = flow_diagnostics(solver, phi, onset, 0.25, PHI_MAX)
+    assert d["stagnant_ratio"] < 1e-5
+
+
 @functools.lru_cache(maxsize=1)
 def scene_6_1_run():
     """cases/consistency_6_1.yaml with the momentum closure on the paper's 14 x 40 mesh plus 4
