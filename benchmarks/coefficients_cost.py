@@ -11,7 +11,6 @@ Single-threaded numpy FFTs; numba compiles (cached) before the first timed run.
 """
 
 import argparse
-import csv
 import datetime
 import os
 import platform
@@ -21,6 +20,7 @@ import numba
 import numpy as np
 import scipy
 
+from benchmarks.environment import write_table
 from coefficients.analysis import analyse_shear_cell
 from coefficients.synthetic import ornstein_uhlenbeck_cell
 
@@ -69,11 +69,7 @@ def main():
                          "D_stderr_m2_s": d.stderr if d.plateau_reached else "",
                          "plateau_reached": d.plateau_reached})
         print(f"{n_frames} frames: {min(times):.3f} s")
-    os.makedirs(os.path.dirname(OUT), exist_ok=True)
-    with open(OUT, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_table(OUT, rows)
     print("wrote", os.path.abspath(OUT))
 
 

@@ -15,7 +15,6 @@ The trajectories themselves go to a scratch directory and are deleted.
 """
 
 import argparse
-import csv
 import os
 import platform
 import subprocess
@@ -30,6 +29,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from benchmarks.environment import write_table  # noqa: E402
 from dem import RunCheckError, run_cell  # noqa: E402
 from dem.driver import _code_version  # noqa: E402
 
@@ -95,12 +95,7 @@ def main(argv=None):
                 print(", ".join(f"{k}={v}" for k, v in row.items() if k in (
                     "material", "mpi_ranks", "liggghts_wall_s", "particle_steps_per_s")), flush=True)
                 rows.append(row)
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    with open(args.out, "w", newline="") as f:
-        fields = list(max(rows, key=len))
-        writer = csv.DictWriter(f, fieldnames=fields, restval="")
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(args.out, rows, restval="")
     print(f"wrote {args.out}")
 
 

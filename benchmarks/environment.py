@@ -21,16 +21,26 @@ def environment():
             "numba": numba.__version__, "python": platform.python_version()}
 
 
-def write_table(path, rows):
-    """Write benchmark rows (dicts with the same keys) as a CSV file, atomically: a run that is
-    interrupted leaves the previous table, never half of a new one."""
+def write_table(path, rows, restval=None):
+    """Write benchmark rows (dicts) as a CSV file, atomically: a run that is interrupted leaves
+    the previous table, never half of a new one. Columns: the first row's keys, or with
+    `restval` (the value of a missing key) those of the row with the most keys."""
     import csv
+    import io
+    fields = list(rows[0]) if restval is None else list(max(rows, key=len))
+    buf = io.StringIO(newline="")
+    writer = csv.DictWriter(buf, fieldnames=fields, restval="" if restval is None else restval)
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(path, buf.getvalue())
+
+
+def write_text(path, text):
+    """Write a text result file atomically (a temporary name, then a rename)."""
     from pathlib import Path
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
     with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+        f.write(text)
     tmp.replace(path)

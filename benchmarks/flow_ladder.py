@@ -59,7 +59,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.environment import environment, write_table  # noqa: E402
+from benchmarks.environment import environment, write_table, write_text  # noqa: E402
 from benchmarks.flow_benchmark import PAPER_MODE, scene_case  # noqa: E402
 from benchmarks.time_step import l2  # noqa: E402
 from continuum.coefficients_source import scene_coefficients  # noqa: E402
@@ -375,7 +375,7 @@ def markdown():
     missing = [p for p in PLAN if tuple(p.split(":")) not in done]
     if missing:
         lines += ["", "Points of the default plan not run: " + ", ".join(missing) + "."]
-    MD.write_text("\n".join(lines) + "\n\n" + NOTES_MARK + (notes or "\n"))
+    write_text(MD, "\n".join(lines) + "\n\n" + NOTES_MARK + (notes or "\n"))
     print(f"wrote {MD}")
 
 

@@ -23,6 +23,7 @@ of the outlet speed once the channel is open, discharge end within 8% of 250 s, 
 """
 
 import argparse
+import io
 import json
 import platform
 import sys
@@ -34,6 +35,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.environment import write_text  # noqa: E402
 from continuum.case import load_case  # noqa: E402
 from continuum.momentum_closure import (build_momentum_grid, build_momentum_solver,  # noqa: E402
                                         simulate_momentum)
@@ -205,10 +207,8 @@ def compare_modes(default_json, paper_json):
     rows = [("quantity", "default", "paper_mode")]
     rows += [(label, a[k], b[k]) for k, label in COMPARE_KEYS]
     rows.append(("wall-time ratio paper / default", 1.0, b["wall_time_s"] / a["wall_time_s"]))
-    with (out / "flow_paper_mode.csv").open("w") as f:
-        f.write("quantity,default,paper_mode\n")
-        for r in rows[1:]:
-            f.write(f"{r[0]},{r[1]},{r[2]}\n")
+    write_text(out / "flow_paper_mode.csv", "quantity,default,paper_mode\n"
+               + "".join(f"{r[0]},{r[1]},{r[2]}\n" for r in rows[1:]))
 
     def fmt(x):
         return "-" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))
@@ -226,7 +226,7 @@ def compare_modes(default_json, paper_json):
     lines += ["", "Sources: flow_scene_6_1.json (default), flow_scene_6_1_paper.json (paper "
               "mode); regenerate with `benchmarks/flow_scene_6_1.py [--paper-mode --tag _paper]` "
               "and `--compare`."]
-    (out / "flow_paper_mode.md").write_text("\n".join(lines) + "\n")
+    write_text(out / "flow_paper_mode.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
@@ -266,9 +266,11 @@ def main(argv=None):
     names = ["t", "outlet_material_rate", "outlet_speedup", "stagnant_ratio",
              "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask", "width_rows",
              "width_rows_1e-3", "width_fraction", "width_stagnant_model", "discharged"]
-    np.savetxt(out / f"flow_scene_6_1{tag}.csv", np.column_stack([cols[c] for c in names]),
-               delimiter=",", header=",".join(names), comments="")
-    (out / f"flow_scene_6_1{tag}.json").write_text(json.dumps(summary, indent=2) + "\n")
+    table = io.StringIO()
+    np.savetxt(table, np.column_stack([cols[c] for c in names]), delimiter=",",
+               header=",".join(names), comments="")
+    write_text(out / f"flow_scene_6_1{tag}.csv", table.getvalue())
+    write_text(out / f"flow_scene_6_1{tag}.json", json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=2))
 
 

@@ -43,7 +43,7 @@ from continuum.coefficients_source import scene_coefficients  # noqa: E402
 from continuum.discharge import SolverError, simulate_kinematic  # noqa: E402
 from continuum.momentum_closure import simulate_momentum  # noqa: E402
 from continuum.run import build_model, scene_grid  # noqa: E402
-from benchmarks.environment import environment, write_table
+from benchmarks.environment import environment, write_table, write_text
 
 OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
 OUT_MD = REPO / "results" / "benchmarks" / "stress.md"
@@ -266,7 +266,7 @@ def main():
     if args.only or args.skip_long:                 # keep the rows of the cases not run
         rows = merge_rows(rows)
     write_table(OUT_CSV, rows)
-    OUT_MD.write_text(markdown(rows, env))
+    write_text(OUT_MD, markdown(rows, env))
     bad = [r["case"] for r in rows if r["outcome"] == "FAILED"]
     if bad:
         print("FAILED:", bad)
