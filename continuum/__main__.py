@@ -3,6 +3,8 @@
     python -m continuum run CASE.yaml [--out RESULT.h5] [--summary summary.json] [--set key=value ...]
     python -m continuum check CASE.yaml     validate a scene file and print the merged parameters
     python -m continuum figures RESULT.h5 OUT_DIR
+    python -m continuum against-base RESULT.h5 BASE_RESULT.h5 OUT.png
+                                            a variant scene's outlet curves against its base's
 """
 
 import argparse
@@ -48,11 +50,21 @@ class ProgressBar:
         sys.stderr.flush()
 
 
+def flow_line(summary):
+    """The momentum closure's own end of discharge."""
+    end = summary["flow_discharge_end_s"]
+    stops = "has not stopped by the end of the run" if end is None else f"stops at       {end:.1f} s"
+    return (f"  momentum flow {stops} (pulled at Q to "
+            f"{summary['flow_outlet_rate_within_1pct_of_Q_until_s']:.1f} s)")
+
+
 def closing_summary(summary, out):
     """The headline numbers a process engineer asks for, as text."""
     lines = [f"scene {summary['scene']}: result {out}",
-             f"  discharge ends at            {summary['discharge_end_s']:.1f} s",
+             f"  discharge ends at            {summary['discharge_end_s']:.1f} s "
+             "(stagnant-zone model)",
              f"  channel reaches the surface  {summary['channel_reaches_surface_s']:.2f} s",
+             *([flow_line(summary)] if "flow_discharge_end_s" in summary else []),
              f"  retained volume              {summary['retained_volume_m3']:.4g} m3 "
              f"({100 * summary['retained_fraction']:.1f}% of the fill)"]
     if "retained_mass_kg" in summary:
@@ -85,6 +97,11 @@ def main(argv=None):
     fig = sub.add_parser("figures", help="draw a scene's figures from its result file")
     fig.add_argument("result")
     fig.add_argument("out_dir")
+    against = sub.add_parser("against-base", help="draw a variant scene's outlet curves against "
+                             "those of the scene it varies (its base)")
+    against.add_argument("result")
+    against.add_argument("base_result")
+    against.add_argument("png")
     args = parser.parse_args(argv)
 
     try:
@@ -104,6 +121,11 @@ def main(argv=None):
             from continuum.figures import plot_scene
             for path in plot_scene(args.result, args.out_dir):
                 print(path)
+            return 0
+        if args.command == "against-base":
+            from continuum.figures import plot_against_base
+            plot_against_base(args.result, args.base_result, args.png)
+            print(args.png)
             return 0
     except CaseError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -258,9 +258,7 @@ class Case:
         return np.asarray(self.params["mixture"]["weight_fractions"])
 
 
-def load_case(path, overrides=None):
-    """Read, merge and validate a scene file. `overrides` (dict of dotted keys) patch the file,
-    e.g. {"mesh.refinement": 2}."""
+def _read_scene_file(path):
     source = str(path)
     try:
         raw = yaml.safe_load(Path(path).read_text())
@@ -269,6 +267,57 @@ def load_case(path, overrides=None):
     except OSError as err:
         raise CaseError(f"{source}: cannot read the scene file: {err}") from None
     raw = {} if raw is None else raw
+    if not isinstance(raw, dict):
+        _fail(source, "<file>", raw, "a mapping of keys to values")
+    return raw
+
+
+def _scene_chain(path):
+    """[(path, raw)] of a scene file and the files it is a variant of (`base`), nearest first."""
+    chain = [(Path(path), _read_scene_file(path))]
+    while chain[-1][1].get("base") is not None:
+        here, raw = chain[-1]
+        base = raw["base"]
+        if not isinstance(base, str) or not base or Path(base).name != base or base.endswith(".yaml"):
+            _fail(str(here), "base", base, "the name of a scene file beside this one "
+                  "(<base> for <base>.yaml, no folder, no extension)")
+        if "name" not in raw:
+            _fail(str(here), "name", None, "a variant names itself: required when base is set")
+        target = here.parent / f"{base}.yaml"
+        seen = [p.resolve() for p, _ in chain]
+        if target.resolve() in seen:
+            loop = " -> ".join([p.stem for p, _ in chain] + [base])
+            _fail(str(here), "base", base, f"a chain of bases must not loop ({loop})")
+        if not target.is_file():
+            _fail(str(here), "base", base, f"no scene file {target}")
+        chain.append((target, _read_scene_file(target)))
+    return chain
+
+
+def _overlay(base, top):
+    """`top`'s keys over `base`'s: mappings are merged key by key, anything else is replaced."""
+    out = dict(base)
+    for key, value in top.items():
+        both = isinstance(value, dict) and isinstance(base.get(key), dict)
+        out[key] = _overlay(base[key], value) if both else value
+    return out
+
+
+def case_files(path):
+    """The files a scene is read from: the scene file, then its base chain (Snakemake inputs:
+    editing a base reruns its variants)."""
+    return [p for p, _ in _scene_chain(path)]
+
+
+def load_case(path, overrides=None):
+    """Read, merge and validate a scene file (over its `base` chain, if it has one).
+    `overrides` (dict of dotted keys) patch the result, e.g. {"mesh.refinement": 2}."""
+    chain = _scene_chain(path)
+    raw = {}
+    for _, layer in reversed(chain):
+        raw = _overlay(raw, layer)
+    source = str(path) if len(chain) == 1 else \
+        f"{path} (base {', '.join(str(p) for p, _ in chain[1:])})"
     for dotted, value in (overrides or {}).items():
         node = raw
         *parents, leaf = dotted.split(".")

@@ -36,6 +36,10 @@ class Field:
 F = Field
 SCHEMA = {
     "name": F("str", "-", REQUIRED, "Scene name; also the name of its result files."),
+    "base": F("str", "-", None, "Scene this file is a variant of: cases/<base>.yaml (beside this "
+              "file) is read first and this file's keys replace its keys, mapping by mapping "
+              "(a list or a value is replaced whole). Default null: a scene of its own.",
+              nullable=True),
     "description": F("str", "-", "", "Free text: what the scene is and where its numbers come from."),
     "material": F("str", "-", REQUIRED, "DEM material file dem/materials/<material>.yaml whose "
                   "coefficients this scene uses in 'file' coefficient mode."),

@@ -6,6 +6,8 @@
 - outlet.png: weight fraction of each species leaving the outlet over time (paper Figs 9, 12).
 - snapshots.png: material, flowing zone, velocity vectors and stagnant boundary at the report
   times (paper Figs 8, 11).
+- against_base.png (a variant scene, `base:` set, whose base is run too): its outlet curves and
+  mass flow against the base scene's (e.g. the momentum closure against the kinematic one).
 """
 
 from pathlib import Path
@@ -37,6 +39,13 @@ def _hopper_outline(params):
     return [r_out, R, R], [0, Hcon, Hcon + Hc]
 
 
+def _save(fig, png_path):
+    fig.tight_layout()
+    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+
+
 def plot_boundaries(h5_path, png_path):
     st, params, _ = _read(h5_path)
     fig, ax = plt.subplots(figsize=(5.0, 6.0))
@@ -60,10 +69,7 @@ def plot_boundaries(h5_path, png_path):
     ax.set_aspect("equal")
     ax.set_title(f"{params['name']}: stagnant-zone boundary (solid)\nand free surface (dashed)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    fig.tight_layout()
-    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
+    _save(fig, png_path)
 
 
 def plot_width(h5_path, png_path):
@@ -75,37 +81,86 @@ def plot_width(h5_path, png_path):
     ax.set_title(f"{params['name']}: width at z = {st['width_height_m']:.3g} m")
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
+    _save(fig, png_path)
+
+
+def _outlet_curves(f):
+    """(t s, {species: weight fraction %}, mass flow kg/s) of a result's outlet group; None
+    without one (a single-size scene on the kinematic closure runs no transport)."""
+    if "outlet" not in f:
+        return None
+    t = f["outlet/sample_centres"][()]
+    w = f["outlet/weight_fraction"][()]
+    names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["outlet"].attrs["species"]]
+    return t, {n: 100 * w[:, k] for k, n in enumerate(names)}, f["outlet/mass_flow"][()].sum(axis=1)
+
+
+def _model_mass_flow(f, params):
+    """The stagnant-zone model's outlet stream, kg/s: Q of fill-packed material until its end."""
+    packing = params["fill"]["solids_fraction"] or params["mixture"]["max_packing_fraction"]
+    rate = f["stagnant"].attrs["flow_rate_m3_s"] * params["mixture"]["solid_density_kg_m3"] * packing
+    t_end = f["stagnant"].attrs["discharge_end_s"]
+    return [0.0, t_end, t_end], [rate, rate, 0.0]
 
 
 def plot_outlet(h5_path, png_path):
-    """Outlet weight fractions over time; a single-species scene gets its mass flow instead."""
+    """Outlet weight fractions over time; a single-species scene gets its mass flow instead
+    (the computed one where the closure computes it, and the stagnant-zone model's)."""
     with h5py.File(h5_path, "r") as f:
         name = f.attrs["scene"]
+        params = yaml.safe_load(f["case"].attrs["parameters_yaml"])
+        curves = _outlet_curves(f)
         fig, ax = plt.subplots(figsize=(5.5, 3.6))
-        if "outlet" in f:
-            t = f["outlet/sample_centres"][()]
-            w = f["outlet/weight_fraction"][()]
-            names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["outlet"].attrs["species"]]
-            for k, n in enumerate(names):
-                ax.plot(t, 100 * w[:, k], label=n)
+        if curves is not None and len(curves[1]) > 1:
+            for n, w in curves[1].items():
+                ax.plot(curves[0], w, label=n)
             ax.set_ylabel("weight fraction at outlet (%)")
-            ax.legend(fontsize=8)
         else:
-            t_end = f["stagnant"].attrs["discharge_end_s"]
-            q = f["stagnant"].attrs["flow_rate_m3_s"]
-            ax.plot([0, t_end, t_end], [q, q, 0.0])
-            ax.set_ylabel("outlet volume flow (m$^3$/s)")
+            ax.plot(*_model_mass_flow(f, params), "k--", lw=1, label="stagnant-zone model")
+            if curves is not None:
+                ax.plot(curves[0], curves[2], label=params["physics"]["flow_closure"])
+            ax.set_ylabel("outlet mass flow (kg/s)")
+        ax.legend(fontsize=8)
         ax.set_xlabel("t (s)")
         ax.set_title(f"{name}: outlet")
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        Path(png_path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(png_path, dpi=120)
-        plt.close(fig)
+        _save(fig, png_path)
+
+
+def plot_against_base(h5_path, base_h5_path, png_path):
+    """A variant scene against the scene it varies (its `base`): outlet weight fractions
+    (solid: the variant, dashed: the base) and outlet mass flows, on one time axis."""
+    runs = []
+    for path in (h5_path, base_h5_path):
+        with h5py.File(path, "r") as f:
+            params = yaml.safe_load(f["case"].attrs["parameters_yaml"])
+            curves = _outlet_curves(f)
+            if curves is None:         # the base's outlet stream is the stagnant-zone model's
+                t, rate = _model_mass_flow(f, params)
+                curves = (np.asarray(t), {}, np.asarray(rate))
+            runs.append((params, curves))
+    mixtures = any(len(curves[1]) > 1 for _, curves in runs)
+    if mixtures:
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(6.0, 6.0), sharex=True)
+    else:                              # one species: its weight fraction is 100% throughout
+        fig, bottom = plt.subplots(figsize=(6.0, 3.6))
+        top = None
+    for (params, (t, w, rate)), style in zip(runs, ("-", "--")):
+        label = f"{params['name']} ({params['physics']['flow_closure']})"
+        for k, (n, wk) in enumerate(w.items() if mixtures else ()):
+            top.plot(t, wk, style, color=f"C{k}", label=f"{n}, {label}")
+        bottom.plot(t, rate, style, color="k", lw=1, label=label)
+    (top or bottom).set_title(f"{runs[0][0]['name']} (solid) against its base "
+                              f"{runs[1][0]['name']} (dashed)", fontsize=9)
+    if top is not None:
+        top.set_ylabel("weight fraction at outlet (%)")
+    bottom.set_ylabel("outlet mass flow (kg/s)")
+    bottom.set_xlabel("t (s)")
+    for ax in (top, bottom) if top is not None else (bottom,):
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    _save(fig, png_path)
 
 
 def plot_snapshots(h5_path, png_path, max_panels=4):
@@ -124,22 +179,27 @@ def plot_snapshots(h5_path, png_path, max_panels=4):
     for ax, snap in zip(axes[0], snaps):
         shade = np.where(snap["material_fraction"] > 0.5, np.where(snap["flowing"] > 0, 0.75, 0.35), 1.0)
         ax.pcolormesh(rf, zf, shade, cmap="gray", vmin=0, vmax=1, shading="flat")
-        speed = np.hypot(snap["u_r"], snap["u_z"])
+        # the material's velocity (paper Figs 8, 11): the momentum closure also moves the air
+        # over the crater, often faster than the material, which would set the arrows' scale
+        material = snap["material_fraction"] > 0.5
+        speed = np.where(material, np.hypot(snap["u_r"], snap["u_z"]), 0.0)
         vmax = speed.max() if speed.max() > 0 else 1.0
-        ax.quiver(rc, zc, snap["u_r"] / vmax, snap["u_z"] / vmax, scale=8, width=0.01, color="tab:blue")
+        # arrow length ~ sqrt(|u|): the channel above the orifice moves 10-100x slower than the
+        # orifice itself, and linear arrows would show the orifice only
+        scale = np.sqrt(speed / vmax) / np.where(speed > 0.0, speed, 1.0)
+        ax.quiver(rc, zc, snap["u_r"] * scale, snap["u_z"] * scale, scale=8, width=0.01,
+                  color="tab:blue")
         k = int(np.argmin(np.abs(st["boundary_times"] - snap["time_s"])))
         r_b = st["boundary_radius"][k]
         ax.plot(r_b[r_b > 0], st["boundary_z"][r_b > 0], "k-", lw=1.2)
         ax.plot(wr, wz, "k-", lw=2)
-        ax.set_title(f"t = {snap['time_s']:.3g} s\nmax |u| = {vmax:.2g} m/s", fontsize=8)
+        ax.set_title(f"t = {snap['time_s']:.3g} s\nmaterial max |u| = {vmax:.2g} m/s", fontsize=8)
         ax.set_aspect("equal")
         ax.set_xlabel("r (m)")
     axes[0][0].set_ylabel("z (m)")
-    fig.suptitle(f"{params['name']}: material (light: flowing, dark: stagnant), velocity, boundary", fontsize=9)
-    fig.tight_layout()
-    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
+    fig.suptitle(f"{params['name']}: material (light: flowing, dark: stagnant), its velocity "
+                 "(arrow length ~ sqrt |u|), stagnant-zone model's boundary", fontsize=9)
+    _save(fig, png_path)
 
 
 def plot_scene(h5_path, out_dir):

@@ -217,7 +217,11 @@ def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=1
 
 
 def discharge_end(t, material_rate, flow_rate, fraction=0.5):
-    """First time after which the bulk-material outflow stays below `fraction` of Q, s."""
+    """End of discharge, s: the end of the first sample interval after which the bulk-material
+    outflow stays below `fraction` of Q. material_rate[i] is the mean over the interval that
+    ends at t[i]; the answer is t[i + 1] for the last interval i at or above fraction * Q, so it
+    lies up to one interval after the drop (an upper bound, never early). NaN if the outflow
+    has not dropped by the last interval."""
     above = material_rate >= fraction * flow_rate
     if not above.any():
         return np.nan

@@ -4,8 +4,7 @@
 # Every scene is validated when the workflow is parsed, so a bad scene stops the run before any
 # job starts and nothing is written under results/.
 
-import yaml as _yaml
-from continuum.case import CaseError as _CaseError, load_case as _load_case
+from continuum.case import CaseError as _CaseError, case_files as _case_files, load_case as _load_case
 from continuum.figures import FIGURES
 
 SCENES = list(config["scenes"])
@@ -24,27 +23,33 @@ for _scene in SCENES:
 
 def scene_coefficient_input(wildcards):
     """A scene depends on its material's coefficient file only in 'file' coefficient mode."""
-    raw = _yaml.safe_load(open(f"cases/{wildcards.scene}.yaml"))
-    mode = raw.get("physics", {}).get("coefficients", "paper")
-    if mode == "file":
-        return [f"results/coefficients/{raw['material']}.json"]
+    case = _load_case(f"cases/{wildcards.scene}.yaml")
+    if case.params["physics"]["coefficients"] == "file":
+        return [f"results/coefficients/{case.params['material']}.json"]
     return []
+
+
+def scene_case_files(wildcards):
+    """The scene file and the scene files it is a variant of (its `base:` chain)."""
+    return [str(p) for p in _case_files(f"cases/{wildcards.scene}.yaml")]
 
 
 rule continuum_scene:
     input:
-        case="cases/{scene}.yaml",
+        case=scene_case_files,
         coefficients=scene_coefficient_input,
     output:
         h5="results/continuum/{scene}/{scene}.h5",
         xdmf="results/continuum/{scene}/{scene}.xdmf",
         summary="results/continuum/{scene}/summary.json",
+    params:
+        case="cases/{scene}.yaml",
     log:
         "results/logs/continuum/{scene}.log",
     benchmark:
         "results/benchmarks/raw/continuum_{scene}.tsv"
     shell:
-        "{PYTHON} -m continuum run {input.case} --out {output.h5} --summary {output.summary} > {log} 2>&1"
+        "{PYTHON} -m continuum run {params.case} --out {output.h5} --summary {output.summary} > {log} 2>&1"
 
 
 rule continuum_figures:
@@ -61,9 +66,28 @@ rule continuum_figures:
         "{PYTHON} -m continuum figures {input} results/figures/{wildcards.scene} > {log} 2>&1"
 
 
+# a variant scene (`base:` set) whose base is run too is drawn against it
+BASES = {s: _load_case(f"cases/{s}.yaml").params["base"] for s in SCENES}
+VARIANTS = [s for s in SCENES if BASES[s] in SCENES]
+
+
+rule continuum_against_base:
+    input:
+        variant="results/continuum/{scene}/{scene}.h5",
+        base=lambda wc: f"results/continuum/{BASES[wc.scene]}/{BASES[wc.scene]}.h5",
+    output:
+        report("results/figures/{scene}/against_base.png", caption="../report/continuum/against_base.rst",
+               category="{scene}", subcategory="continuum"),
+    log:
+        "results/logs/continuum/{scene}_against_base.log",
+    shell:
+        "{PYTHON} -m continuum against-base {input.variant} {input.base} {output} > {log} 2>&1"
+
+
 CONTINUUM_TARGETS = (
     expand("results/continuum/{scene}/summary.json", scene=SCENES)
     + expand("results/figures/{scene}/{fig}.png", scene=SCENES, fig=FIGURES)
+    + expand("results/figures/{scene}/against_base.png", scene=VARIANTS)
 )
 
 

@@ -20,6 +20,7 @@ from continuum.discharge import simulate_kinematic
 from continuum.field_export import write_xdmf
 from continuum.grid import build_grid
 from continuum.momentum_closure import build_momentum_grid, simulate_momentum
+from continuum.momentum_discharge import discharge_end
 from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
                               segregation_index, weight_fractions)
 from continuum.output import write_result, write_summary
@@ -120,6 +121,25 @@ def scene_grid(case):
     return build_grid(case.hopper, case.surface, n_r, n_z)
 
 
+def flow_results(case, edges, bulk_volume, model):
+    """What the momentum closure's own flow says, from the outlet's bulk-material volume per
+    sample interval (m^3): when the outflow stops (it stays below Q/2 from then on; the end of
+    the first interval below, `momentum_discharge.discharge_end`; null if it has not stopped by the end of the run; the stagnant-zone model's
+    `discharge_end_s` is the reference it is compared with) and until when it is pulled at Q
+    (the start of the first interval off by more than 1%; the run's end if none is)."""
+    rate = bulk_volume / np.diff(edges)
+    Q = case.flow_rate
+    end = discharge_end(edges[1:], rate, Q)
+    stopped = bool(np.isfinite(end))          # else still flowing at the end of the run: null
+    off = np.flatnonzero(np.abs(rate / Q - 1.0) > 0.01)
+    return {
+        "flow_discharge_end_s": end if stopped else None,
+        "flow_discharge_end_rel_to_model": end / model.discharge_end_time - 1.0 if stopped else None,
+        "flow_outlet_rate_within_1pct_of_Q_until_s": float(edges[off[0]]) if off.size
+        else float(edges[-1]),
+    }
+
+
 def discharge_results(case, grid, model, coefficients, snapshot_times, progress=None):
     """Run the flow closure with the species transport and sample the outlet.
     Returns (groups, summary)."""
@@ -181,6 +201,7 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
         "lost_through_top_mass_kg": float(lost.sum() * rho),
         "solver_steps": run.stats["steps"],
         "solver_step_limited_by": run.stats["step_limited_by"],
+        **(flow_results(case, edges, mass.sum(axis=1) / rho, model) if closure == "momentum" else {}),
         "coefficients": {"mode": coefficients.provenance["mode"],
                          "provenance": coefficients.provenance,
                          "diffusion": coefficients.diffusion.tolist(),

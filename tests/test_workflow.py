@@ -21,6 +21,8 @@ from types import SimpleNamespace
 import pytest
 import yaml
 
+from continuum.case import load_case
+
 REPO = Path(__file__).resolve().parent.parent
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 WORKFLOW_FILES = ["Snakefile", "config", "cases", "dem", "coefficients", "continuum", "report",
@@ -82,7 +84,24 @@ def expected_all_jobs(materials, scenes):
         keys.append(("coefficients", (("material", m),)))
     for s in scenes:
         keys += [("continuum_scene", (("scene", s),)), ("continuum_figures", (("scene", s),))]
+        if base_of(s) in scenes:
+            keys.append(("continuum_against_base", (("scene", s),)))
     return Counter(keys)
+
+
+def base_of(scene):
+    return load_case(REPO / "cases" / f"{scene}.yaml").params["base"]
+
+
+def scene_jobs(scene):
+    """What a change to `scene`'s own result reruns: its job, its figures, and the against_base
+    figure of every configured variant of it (and its own, if it is one)."""
+    keys = [("continuum_scene", (("scene", scene),)), ("continuum_figures", (("scene", scene),))]
+    if base_of(scene) in CONFIG["scenes"]:
+        keys.append(("continuum_against_base", (("scene", scene),)))
+    keys += [("continuum_against_base", (("scene", v),)) for v in CONFIG["scenes"]
+             if base_of(v) == scene]
+    return keys
 
 
 @pytest.fixture(scope="module")
@@ -174,14 +193,25 @@ class edited:
         os.utime(self.path, ns=(self.stat.st_atime_ns, self.stat.st_mtime_ns))
 
 
-def test_editing_a_scene_reruns_only_that_scene(up_to_date_copy):
+def test_editing_a_scene_reruns_that_scene_and_its_variants_only(up_to_date_copy):
     scene = CONFIG["scenes"][1]
+    variants = [v for v in CONFIG["scenes"] if base_of(v) == scene]
+    assert variants                      # flat_binary_6_2_momentum reads flat_binary_6_2.yaml
     path = up_to_date_copy.path / "cases" / f"{scene}.yaml"
     with edited(path):
         out = snakemake(up_to_date_copy.path, "-n", "all", "--profile", "profiles/local").stdout
-    assert job_keys(dry_run_jobs(out)) == Counter([
-        ("continuum_scene", (("scene", scene),)), ("continuum_figures", (("scene", scene),)),
-        ("all", ())])
+    expected = set(scene_jobs(scene)) | {("all", ())}
+    for v in variants:
+        expected |= set(scene_jobs(v))
+    assert job_keys(dry_run_jobs(out)) == Counter(expected)
+
+
+def test_editing_a_variant_reruns_that_variant_only(up_to_date_copy):
+    variant = next(v for v in CONFIG["scenes"] if base_of(v) in CONFIG["scenes"])
+    path = up_to_date_copy.path / "cases" / f"{variant}.yaml"
+    with edited(path):
+        out = snakemake(up_to_date_copy.path, "-n", "all", "--profile", "profiles/local").stdout
+    assert job_keys(dry_run_jobs(out)) == Counter(scene_jobs(variant) + [("all", ())])
 
 
 def test_editing_a_material_reruns_its_dem_and_coefficients_only(up_to_date_copy):
@@ -190,9 +220,9 @@ def test_editing_a_material_reruns_its_dem_and_coefficients_only(up_to_date_copy
     with edited(path):
         out = snakemake(up_to_date_copy.path, "-n", "all", "--profile", "profiles/local").stdout
     scenes_using = [s for s in CONFIG["scenes"]
-                    if (lambda c: c.get("material") == material and
-                        c.get("physics", {}).get("coefficients") == "file")(
-                        yaml.safe_load((REPO / "cases" / f"{s}.yaml").read_text()))]
+                    if (lambda c: c["material"] == material and
+                        c["physics"]["coefficients"] == "file")(
+                        load_case(REPO / "cases" / f"{s}.yaml").params)]
     expected = expected_all_jobs([material], scenes_using)
     assert job_keys(dry_run_jobs(out)) == expected
 

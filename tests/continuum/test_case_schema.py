@@ -8,7 +8,7 @@ import sys
 import pytest
 import yaml
 
-from continuum.case import CaseError, load_case, validate_case
+from continuum.case import CaseError, case_files, load_case, validate_case
 from continuum.case_schema import REQUIRED, SCHEMA
 from tests.conftest import REPO, SCENES, scene_path
 
@@ -114,3 +114,85 @@ def test_bad_case_on_the_command_line_writes_nothing(tmp_path):
     assert proc.returncode == 2
     assert "mixture.weight_fractions" in proc.stderr
     assert not (tmp_path / "results").exists()
+
+
+# --- variants: a scene file with `base:` ------------------------------------------------------
+
+def write_scene(folder, name, raw):
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def test_variant_replaces_only_the_keys_it_names(tmp_path):
+    base = raw_scene()
+    write_scene(tmp_path, "flat_binary_6_2", base)
+    variant = write_scene(tmp_path, "fine_mesh", {
+        "name": "fine_mesh", "base": "flat_binary_6_2",
+        "mesh": {"n_r": 28}, "mixture": {"weight_fractions": [0.5, 0.5]},
+        "physics": {"flow_closure": "momentum"}})
+    case = load_case(variant)
+    plain = load_case(scene_path("flat_binary_6_2"))
+    assert case.name == "fine_mesh" and case.params["base"] == "flat_binary_6_2"
+    # named keys replaced (a list whole), their siblings kept from the base
+    assert case.params["mesh"]["n_r"] == 28 and case.params["mesh"]["n_z"] == base["mesh"]["n_z"]
+    assert case.params["mixture"]["weight_fractions"] == [0.5, 0.5]
+    assert case.params["mixture"]["diameters_m"] == base["mixture"]["diameters_m"]
+    assert case.params["physics"]["flow_closure"] == "momentum"
+    assert case.params["physics"]["diffusion_m2_s"] == base["physics"]["diffusion_m2_s"]
+    # everything else is the base's
+    for key in ("geometry", "fill", "discharge", "report"):
+        assert case.params[key] == plain.params[key], key
+
+
+def test_variant_of_a_variant_and_its_files(tmp_path):
+    write_scene(tmp_path, "flat_binary_6_2", raw_scene())
+    write_scene(tmp_path, "momentum", {"name": "momentum", "base": "flat_binary_6_2",
+                                       "physics": {"flow_closure": "momentum"}})
+    top = write_scene(tmp_path, "momentum_2x", {"name": "momentum_2x", "base": "momentum",
+                                                "mesh": {"refinement": 2}})
+    case = load_case(top)
+    assert case.params["physics"]["flow_closure"] == "momentum"
+    assert case.params["mesh"]["refinement"] == 2
+    assert [p.name for p in case_files(top)] == ["momentum_2x.yaml", "momentum.yaml",
+                                                 "flat_binary_6_2.yaml"]
+    assert case_files(scene_path("flat_binary_6_2")) == [scene_path("flat_binary_6_2")]
+
+
+def test_bad_value_from_the_base_names_both_files(tmp_path):
+    base = raw_scene()
+    base["mesh"]["n_r"] = 0
+    write_scene(tmp_path, "flat_binary_6_2", base)
+    variant = write_scene(tmp_path, "v", {"name": "v", "base": "flat_binary_6_2"})
+    with pytest.raises(CaseError, match=r"v\.yaml \(base .*flat_binary_6_2\.yaml\): mesh\.n_r = 0"):
+        load_case(variant)
+
+
+@pytest.mark.parametrize("layout, message", [
+    ({"v": {"name": "v", "base": "missing"}}, r"base = 'missing' .*no scene file"),
+    ({"v": {"name": "v", "base": "w"}, "w": {"name": "w", "base": "v"}},
+     r"base = 'v' .*must not loop \(v -> w -> v\)"),
+    ({"v": {"name": "v", "base": "v"}}, r"must not loop \(v -> v\)"),
+    ({"v": {"name": "v", "base": "../flat_binary_6_2"}}, r"no folder, no extension"),
+    ({"v": {"name": "v", "base": "flat_binary_6_2.yaml"}}, r"no folder, no extension"),
+    ({"v": {"name": "v", "base": 3}}, r"base = 3 is not allowed"),
+    ({"v": {"base": "flat_binary_6_2"}}, r"v\.yaml: name = None .*a variant names itself"),
+])
+def test_bad_base_fails_naming_the_field(tmp_path, layout, message):
+    write_scene(tmp_path, "flat_binary_6_2", raw_scene())
+    for name, raw in layout.items():
+        write_scene(tmp_path, name, raw)
+    with pytest.raises(CaseError, match=message):
+        load_case(tmp_path / "v.yaml")
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_momentum_variant_of_each_paper_scene_differs_only_in_the_closure(name):
+    variant = load_case(scene_path(f"{name}_momentum")).params
+    plain = load_case(scene_path(name)).params
+    assert variant["physics"]["flow_closure"] == "momentum"
+    assert plain["physics"]["flow_closure"] == "kinematic"
+    differ = {k for k in plain if plain[k] != variant[k]}
+    assert differ == {"name", "base", "description", "physics"}
+    assert {k for k in plain["physics"] if plain["physics"][k] != variant["physics"][k]} == \
+        {"flow_closure"}

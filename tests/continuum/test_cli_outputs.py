@@ -6,6 +6,8 @@ import subprocess
 import sys
 
 import h5py
+import numpy as np
+import pytest
 import yaml
 
 from tests.conftest import REPO, scene_path
@@ -54,6 +56,10 @@ def test_momentum_closure_runs_through_the_same_pipeline(tmp_path):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["flow_closure"] == "momentum"
+    # one second of a 57 s discharge: pulled at Q throughout, not stopped
+    assert summary["flow_discharge_end_s"] is None
+    assert summary["flow_outlet_rate_within_1pct_of_Q_until_s"] == 1.0
+    assert "momentum flow has not stopped by the end of the run" in proc.stdout
     assert summary["species_conservation_max_relative_error"] < 1e-10
     assert summary["lost_through_top_mass_kg"] < 1e-6 * summary["retained_mass_kg"]
     with h5py.File(out) as f:
@@ -61,3 +67,21 @@ def test_momentum_closure_runs_through_the_same_pipeline(tmp_path):
         snap = f["snapshots/000"]
         assert {"p", "mu", "u_r", "u_z", "composition"} <= set(snap)
         assert f["snapshots/000/p"].attrs["unit"] == "Pa"
+
+
+def test_flow_results_read_the_end_and_the_rate_off_the_outlet_series():
+    from types import SimpleNamespace
+
+    from continuum.run import flow_results
+    Q, dt = 2e-3, 0.5
+    edges = np.arange(0.0, 30.0 + dt / 2, dt)                 # 60 intervals
+    rate = np.full(60, Q)
+    rate[40] = 0.995 * Q                                      # within 1%
+    rate[44] = 0.98 * Q                                       # leaves 1% at 22 s
+    rate[48:] = np.linspace(0.6, 0.0, 12) * Q                 # last above Q/2: [24.5, 25)
+    case = SimpleNamespace(flow_rate=Q)
+    model = SimpleNamespace(discharge_end_time=25.0)
+    out = flow_results(case, edges, rate * dt, model)
+    assert out["flow_discharge_end_s"] == 25.5                # the end of the first interval below
+    assert out["flow_discharge_end_rel_to_model"] == pytest.approx(0.02)
+    assert out["flow_outlet_rate_within_1pct_of_Q_until_s"] == 22.0
