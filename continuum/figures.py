@@ -148,7 +148,8 @@ def plot_against_base(h5_path, base_h5_path, png_path):
     for (params, (t, w, rate)), style in zip(runs, ("-", "--")):
         label = f"{params['name']} ({params['physics']['flow_closure']})"
         for k, (n, wk) in enumerate(w.items() if mixtures else ()):
-            top.plot(t, wk, style, color=f"C{k}", label=f"{n}, {label}")
+            # colour: species (named once); line style: the run (in the title)
+            top.plot(t, wk, style, color=f"C{k}", label=n if style == "-" else None)
         bottom.plot(t, rate, style, color="k", lw=1, label=label)
     (top or bottom).set_title(f"{runs[0][0]['name']} (solid) against its base "
                               f"{runs[1][0]['name']} (dashed)", fontsize=9)

@@ -27,6 +27,7 @@ from continuum.output import write_result, write_summary
 from continuum.stagnant import StagnantZoneModel, retained_material_expected
 
 BOUNDARY_HEIGHTS = 401   # samples of z for each stagnant-boundary curve
+RETAINED_FLOOR = 1e-9    # retained below this share of the fill: no retained composition (null)
 
 
 def build_model(case):
@@ -157,7 +158,9 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
     final = run.final.sum(axis=(1, 2))
     out = run.outlet_volume.sum(axis=0)
     fill_w = initial / initial.sum()
-    retained_w = final / final.sum() if final.sum() > 0 else np.full(len(names), np.nan)
+    # nothing retained (a cone that closes on the outlet drains completely): the round-off left
+    # behind has no composition (6.3 gave weight fractions 1.37, -0.70, 0.33 of 7e-17 kg)
+    retained = final.sum() > RETAINED_FLOOR * initial.sum()
     snaps = {}
     units = {"composition": "1", "material_fraction": "1", "flowing": "1", "u_r": "m s-1",
              "u_z": "m s-1", "strain_rate": "s-1", "p": "Pa", "mu": "Pa s", "phi": "1"}
@@ -193,7 +196,8 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
         "outlet_composition_at_discharged_mass_quartiles": quartile_compositions(mass, names),
         "outlet_initial_weight_fractions": {n: float(w[0, k]) for k, n in enumerate(names)},
         "fill_weight_fractions": {n: float(fill_w[k]) for k, n in enumerate(names)},
-        "retained_weight_fractions": {n: float(retained_w[k]) for k, n in enumerate(names)},
+        "retained_weight_fractions": {n: float(final[k] / final.sum()) if retained else None
+                                      for k, n in enumerate(names)},
         "discharged_mass_kg": float(out.sum() * rho),
         "retained_mass_kg": float(final.sum() * rho),
         "outlet_segregation_index": segregation_index(mass, fill_w),

@@ -85,3 +85,22 @@ def test_flow_results_read_the_end_and_the_rate_off_the_outlet_series():
     assert out["flow_discharge_end_s"] == 25.5                # the end of the first interval below
     assert out["flow_discharge_end_rel_to_model"] == pytest.approx(0.02)
     assert out["flow_outlet_rate_within_1pct_of_Q_until_s"] == 22.0
+
+
+def test_summary_writes_undefined_numbers_as_null(tmp_path):
+    from continuum.output import write_summary
+    path = tmp_path / "summary.json"
+    write_summary(path, {"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": np.float64("nan")}})
+    assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None], "c": {"d": None}}
+    assert "NaN" not in path.read_text()
+
+
+def test_a_hopper_that_drains_completely_has_no_retained_composition(tmp_path):
+    """6.3's cone closes on the outlet: everything leaves (the round-off left behind gave weight
+    fractions 1.37, -0.70, 0.33 of 7e-17 kg before)."""
+    from continuum.run import run_scene
+    summary = run_scene(scene_path("conical_ternary_6_3"), tmp_path / "r.h5")
+    assert summary["retained_mass_kg"] < 1e-9 * summary["discharged_mass_kg"]
+    assert set(summary["retained_weight_fractions"].values()) == {None}
+    fill = summary["fill_weight_fractions"]
+    assert sum(fill.values()) == pytest.approx(1.0) and min(fill.values()) > 0.3
