@@ -2,7 +2,8 @@
 
 - boundaries.png: stagnant-zone boundary and free surface at the report times (paper Figs 6a, 7b,
   10b), with the final repose line through the outlet edge.
-- width.png: flowing-zone width at the tracked height over time (paper Fig 6b).
+- width.png: flowing-zone width at the tracked height over time, the stagnant-zone model's and
+  (momentum closure) the computed flow's (paper Fig 6b).
 - outlet.png: weight fraction of each species leaving the outlet over time (paper Figs 9, 12).
 - snapshots.png: material, flowing zone, velocity vectors and stagnant boundary at the report
   times (paper Figs 8, 11).
@@ -73,9 +74,17 @@ def plot_boundaries(h5_path, png_path):
 
 
 def plot_width(h5_path, png_path):
+    """The stagnant-zone model's flowing-zone width at the tracked level (paper Fig 6b's
+    Nedderman curve) and, with the momentum closure, the computed flow's (speed above 1e-3 of
+    the outlet speed; paper Fig 6b's PHYSICA curve)."""
     st, params, _ = _read(h5_path)
     fig, ax = plt.subplots(figsize=(5.0, 3.5))
-    ax.plot(st["series_time"], st["width"], "b-")
+    ax.plot(st["series_time"], st["width"], "b-", label="stagnant-zone model")
+    with h5py.File(h5_path, "r") as f:
+        if "flow" in f:
+            ax.plot(f["flow/time"][()], f["flow/width"][()], "r.", ms=2,
+                    label="momentum flow (|u| > 1e-3 outlet speed)")
+            ax.legend(fontsize=7, loc="lower right")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("flowing-zone width (m)")
     ax.set_title(f"{params['name']}: width at z = {st['width_height_m']:.3g} m")

@@ -20,7 +20,7 @@ from continuum.discharge import simulate_kinematic
 from continuum.field_export import write_xdmf
 from continuum.grid import build_grid
 from continuum.momentum_closure import build_momentum_grid, simulate_momentum
-from continuum.momentum_discharge import discharge_end
+from continuum.momentum_discharge import discharge_end, flow_diagnostics
 from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
                               segregation_index, weight_fractions)
 from continuum.output import write_result, write_summary
@@ -39,6 +39,55 @@ def default_boundary_times(t_end):
     return list(np.round(np.linspace(0.1, 1.0, 10) * t_end, 3))
 
 
+def width_height(case):
+    """The level at which the flowing-zone width is tracked, m: the case's report.width_height_m,
+    or half the fill's rim height."""
+    return case.params["report"]["width_height_m"] or 0.5 * case.surface.rim_height
+
+
+class FlowSampler:
+    """`simulate_momentum` monitor: the momentum flow's own flowing-zone width at `height` (m;
+    where the speed falls below 1e-3 of the outlet speed, air over the crater inside,
+    `momentum_discharge.flow_diagnostics`) and the largest speed in stagnant material over the
+    outlet speed, at the first step at or after each of `times` (s; one record per step)."""
+
+    def __init__(self, times, height, packing):
+        self.times, self.height, self.packing = np.asarray(times, float), height, packing
+        self.k = 0
+        self.t, self.width, self.stagnant_ratio = [], [], []
+
+    def __call__(self, t, solver, phi, flowing):
+        if self.k >= len(self.times) or t < self.times[self.k]:
+            return
+        d = flow_diagnostics(solver, phi, flowing, self.height, self.packing)
+        self.t.append(t)
+        self.width.append(d["width_1e-3"])
+        self.stagnant_ratio.append(d["stagnant_ratio"])
+        while self.k < len(self.times) and t >= self.times[self.k]:
+            self.k += 1
+
+    def results(self, model):
+        """(HDF5 group, summary entries): the series, and the width against the stagnant-zone
+        model's and the stagnant speed once the channel has reached the surface."""
+        t, w = np.asarray(self.t), np.asarray(self.width, float)
+        ratio = np.asarray(self.stagnant_ratio, float)
+        w_model = model.level_width(self.height, t)
+        open_ = t > model.channel_reaches_surface_time
+        both = open_ & np.isfinite(w) & np.isfinite(w_model) & (w_model > 0.0)
+        err = np.abs(w[both] / w_model[both] - 1.0)
+        group = {"flow": {
+            "time": (t, "s"), "width": (w, "m"), "width_stagnant_model": (w_model, "m"),
+            "stagnant_speed_ratio": (ratio, "1"), "width_height_m": self.height,
+            "width_speed_threshold_of_outlet_speed": 1e-3}}
+        summary = {
+            "flow_width_rel_error_max": float(err.max()) if err.size else None,
+            "flow_width_rel_error_mean": float(err.mean()) if err.size else None,
+            "flow_width_compared_until_s": float(t[both][-1]) if err.size else None,
+            "flow_stagnant_speed_ratio_max": float(ratio[open_].max()) if open_.any() else None,
+        }
+        return group, summary
+
+
 def stagnant_results(case, grid, model):
     """Everything the stagnant-zone model says about a scene, as HDF5 groups and summary entries."""
     rep = case.params["report"]
@@ -50,7 +99,7 @@ def stagnant_results(case, grid, model):
     r_surface = np.linspace(0.0, case.hopper.cylinder_radius, 201)
     surface = np.array([model.free_surface(r_surface, t) for t in times])
 
-    height = rep["width_height_m"] or 0.5 * case.surface.rim_height
+    height = width_height(case)
     series_t = np.linspace(0.0, t_end, rep["n_times"])
     width = model.level_width(height, series_t)
     crater_apex = model.crater_apex(series_t)
@@ -146,8 +195,14 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
     Returns (groups, summary)."""
     end_time = case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
     closure = case.params["physics"]["flow_closure"]
-    simulate = simulate_momentum if closure == "momentum" else simulate_kinematic
-    run = simulate(case, grid, model, coefficients, end_time, snapshot_times, progress)
+    if closure == "momentum":
+        sampler = FlowSampler(np.linspace(0.0, end_time, case.params["report"]["n_times"]),
+                              width_height(case), case.fill_solids_fraction)
+        run = simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times,
+                                progress, monitor=sampler, monitor_every=1)
+    else:
+        run = simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times,
+                                 progress)
     rho = case.params["mixture"]["solid_density_kg_m3"] * case.fill_solids_fraction
     edges, mass, rate = sample_outlet(run.times, run.outlet_volume, end_time,
                                       case.params["report"]["n_times"] - 1, rho)
@@ -212,6 +267,10 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
                          "shear_segregation": coefficients.shear_segregation.tolist(),
                          "percolation": coefficients.percolation.tolist()},
     }
+    if closure == "momentum":
+        flow_group, flow_summary = sampler.results(model)
+        groups.update(flow_group)
+        summary.update(flow_summary)
     return groups, summary
 
 

@@ -60,6 +60,11 @@ def test_momentum_closure_runs_through_the_same_pipeline(tmp_path):
     assert summary["flow_discharge_end_s"] is None
     assert summary["flow_outlet_rate_within_1pct_of_Q_until_s"] == 1.0
     assert "momentum flow has not stopped by the end of the run" in proc.stdout
+    # the flow's own width at the tracked level, sampled over the run: the channel reaches the
+    # surface at 0.37 s, so the model's width is defined and compared over the last 0.6 s
+    assert summary["flow_width_compared_until_s"] > 0.9
+    assert summary["flow_width_rel_error_max"] < 1.0
+    assert 0.0 <= summary["flow_stagnant_speed_ratio_max"] < 1e-2
     assert summary["species_conservation_max_relative_error"] < 1e-10
     assert summary["lost_through_top_mass_kg"] < 1e-6 * summary["retained_mass_kg"]
     with h5py.File(out) as f:
@@ -67,6 +72,8 @@ def test_momentum_closure_runs_through_the_same_pipeline(tmp_path):
         snap = f["snapshots/000"]
         assert {"p", "mu", "u_r", "u_z", "composition"} <= set(snap)
         assert f["snapshots/000/p"].attrs["unit"] == "Pa"
+        assert f["flow/width"].attrs["unit"] == "m" and len(f["flow/time"]) > 100
+        assert np.all(np.diff(f["flow/time"][()]) > 0.0)
 
 
 def test_flow_results_read_the_end_and_the_rate_off_the_outlet_series():
