@@ -22,6 +22,14 @@ The samples of each cell are stored sorted by T_c with their cumulative weights,
 binary search per cell (`fraction_kernel`), and the onset time of a cell (f > 0 from then on,
 T_c non-decreasing along the model's flow) is its first sample, `onset`.
 
+Quarters (`quarter_fraction`): the momentum solver's shear stresses live at the cell corners,
+and a corner couples the half cells beside it. A cell the boundary crosses gives each of its
+four corners the flowing share of its own quarter nearest to it (lower/upper half of the
+sub-rows, inner/outer half of the equal-volume sample rings; of the material, as above), so the
+discrete boundary sits where the samples put it inside the cell instead of at a corner the
+whole cell's fraction decides (`viscosity.quarter_viscosity`, `momentum_kernels.
+corner_viscosity_quarters`).
+
 A cell with open volume but no open sample (a sliver of the cone wall thinner than dz / n)
 takes its centroid T_c with weight 1; closed cells have f = 0 and onset = inf.
 
@@ -62,6 +70,16 @@ class SubcellCriticalTime:
     @property
     def shape(self):
         return self.onset.shape
+
+    def quarter_fraction(self, t, fill, cell_fraction):
+        """(n_z, n_r, 2, 2): the flowing share of the material in each quarter of every cell at
+        time t, s (lower/upper, inner/outer; module docstring "Quarters"); `fill` as in
+        `fraction`, `cell_fraction` the cells' own f (`fraction(t, fill)`)."""
+        out = np.empty(self.onset.shape + (2, 2))
+        quarter_fraction_kernel(self.row_times, self.row_weight, float(t),
+                                np.ascontiguousarray(fill, dtype=float),
+                                np.ascontiguousarray(cell_fraction, dtype=float), out)
+        return out
 
     def fraction(self, t, fill=None):
         """Flowing fraction f (n_z, n_r) at time t, s: of the open volume, or with `fill`
@@ -165,3 +183,47 @@ def material_fraction_kernel(row_times, row_weight, t, fill, out):
                 if left <= 0.0:
                     break
             out[j, i] = flowing / taken
+
+
+@njit(cache=True)
+def quarter_fraction_kernel(row_times, row_weight, t, fill, cell_fraction, out):
+    """out[j, i, a, b]: the flowing share of the material in the lower (a = 0) or upper (a = 1)
+    half of cell (j, i)'s sub-rows and the inner (b = 0) or outer (b = 1) half of its
+    equal-volume sample rings, the material lying at the bottom of the cell (the lowest `fill`
+    of its open volume, as `material_fraction_kernel`). Cells that are not partly flowing
+    (cell_fraction 0 or 1), cells without sub-rows, and quarters that hold no material take the
+    cell's fraction."""
+    n_z, n_r, n, m = row_times.shape
+    h, hm = n // 2, m // 2
+    for j in range(n_z):
+        for i in range(n_r):
+            f_cell = cell_fraction[j, i]
+            for a in range(2):
+                for b in range(2):
+                    out[j, i, a, b] = f_cell
+            if f_cell <= 0.0 or f_cell >= 1.0 or row_weight[j, i].sum() <= 0.0:
+                continue
+            c = min(max(fill[j, i], 0.0), 1.0)
+            below = 0.0                        # open volume share of the sub-rows below
+            for a in range(2):
+                inner, outer, taken = 0.0, 0.0, 0.0
+                for l in range(a * h, h if a == 0 else n):
+                    w = row_weight[j, i, l]
+                    take = min(w, max(c - below, 0.0))
+                    below += w
+                    if take <= 0.0:
+                        continue
+                    n_in = 0
+                    n_out = 0
+                    for q in range(m):
+                        if row_times[j, i, l, q] <= t:
+                            if q < hm:
+                                n_in += 1
+                            else:
+                                n_out += 1
+                    inner += take * n_in / hm
+                    outer += take * n_out / (m - hm)
+                    taken += take
+                if taken > 0.0:
+                    out[j, i, a, 0] = inner / taken
+                    out[j, i, a, 1] = outer / taken

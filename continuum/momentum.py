@@ -138,7 +138,7 @@ from continuum import momentum_nullspace as ns
 from continuum import momentum_step_kernels as sk
 from continuum.stagnant import GRAVITY, free_fall_flow_rate
 from continuum.flowing_fraction import SubcellCriticalTime
-from continuum.viscosity import pseudo_viscosity
+from continuum.viscosity import pseudo_viscosity, quarter_viscosity
 
 LINEAR_RESIDUAL_LIMIT = 1e-8     # relative residual of the coupled solve
 DIVERGENCE_LIMIT = 1e-10         # |net cell flux| dt / V: spurious fill change per step
@@ -253,6 +253,7 @@ class MomentumSolver:
         self._flowing_fact = np.zeros(grid.shape, dtype=bool)
         self.mu_gran = None
         self.mu_b = None
+        self.mu_corner = None      # (n_z + 1, n_r + 1) Pa s, `_corner_viscosity`
         self.mu_mean = float(viscosity.mu_max)
         self.flowing_fraction = np.zeros(grid.shape)
         self._matrix = None
@@ -302,11 +303,11 @@ class MomentumSolver:
         dt = mk.cfl_time_step(self.F_r, self.F_z, self.grid.volume, self.cfl)
         return float(min(self.max_step, dt))
 
-    def _factor(self, mu_b, rho, dt):
+    def _factor(self, mu_b, mu_corner, rho, dt):
         g = self.grid
-        rows, cols, vals, rhs_b = mk.assemble(
+        rows, cols, vals, rhs_b = mk.assemble_corners(
             g.r_faces, self.dr, self.dz, g.area_r, g.area_z, g.volume, self.ur_id, self.uz_id,
-            self.p_id, self.n_unknowns, mu_b, rho, dt, self.u_r, self.u_z,
+            self.p_id, self.n_unknowns, mu_b, mu_corner, rho, dt, self.u_r, self.u_z,
             np.zeros_like(self._flux_q), np.zeros_like(self._speed_q))   # outlet: `step`
         if self._ns is not None:
             self._ns.factor(rows, cols, vals, BANDED_MAX_BYTES)
@@ -396,7 +397,7 @@ class MomentumSolver:
                     or self._steps_since_factor >= self.viscosity_interval or onset_changed)
         if refactor:
             self._update_viscosity(phi, t + dt)
-            self._factor(self.mu_b, rho, dt)
+            self._factor(self.mu_b, self.mu_corner, rho, dt)
             self._flowing_fact = flowing
         g = self.grid
         s = self._outlet_factor(phi)
@@ -453,6 +454,20 @@ class MomentumSolver:
             return self.max_outlet_speedup
         return min(max(target / solids, 1.0), self.max_outlet_speedup)
 
+    def _corner_viscosity(self, phi, t, mu_gran, fraction):
+        """Corner viscosities, Pa s: of each cell's quarter nearest the corner, with eq 2b's
+        air blend by the cell's phi (`viscosity.quarter_viscosity`; one T_c per cell: of the
+        whole cells)."""
+        mu_air = self.params.mu_air
+        if not isinstance(self._tc, SubcellCriticalTime):
+            return mk.corner_viscosity(phi * mu_gran + (1.0 - phi) * mu_air, self.grid.volume)
+        fill = np.minimum(phi / self.outlet_packing, 1.0)
+        mu_q = quarter_viscosity(mu_gran, fraction, self._tc.quarter_fraction(t, fill, fraction),
+                                 self.params.mu_max)
+        ph = phi[..., None, None]
+        return mk.corner_viscosity_quarters(np.ascontiguousarray(ph * mu_q + (1.0 - ph) * mu_air),
+                                            self.grid.volume)
+
     def _update_viscosity(self, phi, t):
         """New mu_gran from the Drucker-Prager law at the current p and strain rate, relaxed
         geometrically towards it in cells that were already flowing:
@@ -469,6 +484,7 @@ class MomentumSolver:
         self.mu_gran = mu_gran
         self.mu_b = phi * mu_gran + (1.0 - phi) * self.params.mu_air
         self.flowing_fraction = fraction
+        self.mu_corner = self._corner_viscosity(phi, t, mu_gran, fraction)
         weight = np.where(flowing, fraction * phi * self.grid.volume, 0.0)
         self.mu_mean = (float((weight * mu_gran).sum() / weight.sum()) if weight.sum() > 0
                         else self.params.mu_max)

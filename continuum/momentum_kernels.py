@@ -44,11 +44,29 @@ def number_unknowns(area_r, area_z, volume):
 
 @njit(cache=True)
 def corner_viscosity(mu, volume):
-    """Geometric mean of mu over the open cells around each corner (z_j, r_i),
-    (n_z + 1, n_r + 1). An arithmetic mean would let one stagnant cell (mu_max) freeze every
-    corner it touches, so a flowing layer one or two cells thick on the stair-stepped crater
-    cone could not slide; the geometric mean keeps the contrast but lets the boundary shear."""
+    """`corner_viscosity_quarters` with every quarter of a cell at the cell's own mu."""
     n_z, n_r = mu.shape
+    mu_q = np.empty((n_z, n_r, 2, 2))
+    for a in range(2):
+        for b in range(2):
+            mu_q[:, :, a, b] = mu
+    return corner_viscosity_quarters(mu_q, volume)
+
+
+@njit(cache=True)
+def corner_viscosity_quarters(mu_q, volume):
+    """Corner viscosities (n_z + 1, n_r + 1) at (z_j, r_i): the geometric mean over the open
+    cells around the corner of each cell's quarter nearest to it; mu_q (n_z, n_r, 2, 2),
+    [j, i, a, b] the viscosity of cell (j, i)'s lower (a = 0) or upper (a = 1), inner (b = 0)
+    or outer (b = 1) quarter (`viscosity.quarter_viscosity`). The quarter: the corner's shear
+    couples the two half cells beside it, so a cell that the stagnant-zone boundary crosses
+    gives each corner the part of it on that corner's side. Why geometric: an arithmetic mean
+    would let one stagnant cell (mu_max) freeze every corner it touches, so a flowing layer one
+    or two cells thick on the stair-stepped crater cone could not slide; a harmonic mean lets a
+    partly flowing cell drag its stagnant side along (measured on scene 6.1's paper mesh: width
+    error at 0.47 m 21%, against 8% with the geometric mean of quarters); the geometric mean
+    keeps the contrast but lets the boundary shear."""
+    n_z, n_r = volume.shape
     out = np.zeros((n_z + 1, n_r + 1))
     for j in range(n_z + 1):
         for i in range(n_r + 1):
@@ -57,7 +75,9 @@ def corner_viscosity(mu, volume):
             for jj in (j - 1, j):
                 for ii in (i - 1, i):
                     if 0 <= jj < n_z and 0 <= ii < n_r and volume[jj, ii] > 0.0:
-                        s += np.log(mu[jj, ii])
+                        # the cell below the corner gives its upper quarter, the cell inside
+                        # it (smaller r) its outer quarter
+                        s += np.log(mu_q[jj, ii, 1 if jj < j else 0, 1 if ii < i else 0])
                         c += 1
             out[j, i] = np.exp(s / c) if c > 0 else 0.0
     return out
@@ -91,9 +111,19 @@ def assemble(r_faces, dr, dz, area_r, area_z, volume, ur_id, uz_id, p_id, n_unkn
     """Matrix triplets of the coupled velocity-pressure system and the parts of the right-hand
     side fixed by the boundary data (viscous terms of prescribed bottom velocities, the outlet
     flux in the continuity rows). Matrix: rho_mass V / dt + viscous (implicit) on velocity
-    rows, pressure coupling, continuity -sum(area u) = -(prescribed flux)."""
+    rows, pressure coupling, continuity -sum(area u) = -(prescribed flux). Corner viscosities
+    `corner_viscosity(mu)` (whole cells); `assemble_corners` takes them given."""
+    return assemble_corners(r_faces, dr, dz, area_r, area_z, volume, ur_id, uz_id, p_id,
+                            n_unknowns, mu, corner_viscosity(mu, volume), rho_mass, dt, u_r,
+                            u_z, bottom_flux, bottom_speed)
+
+
+@njit(cache=True)
+def assemble_corners(r_faces, dr, dz, area_r, area_z, volume, ur_id, uz_id, p_id, n_unknowns,
+                     mu, mu_c, rho_mass, dt, u_r, u_z, bottom_flux, bottom_speed):
+    """`assemble` with the corner viscosities mu_c (n_z + 1, n_r + 1), Pa s, given (cell
+    viscosities mu for the normal stresses and the outlet faces)."""
     n_z, n_r = volume.shape
-    mu_c = corner_viscosity(mu, volume)
     cap = 9 * n_unknowns
     rows = np.empty(cap, dtype=np.int64)
     cols = np.empty(cap, dtype=np.int64)

@@ -24,12 +24,16 @@ sampled inside the cell, `continuum.flowing_fraction`):
   the surface layer slides along the repose cone. The arithmetic mean (parts in parallel,
   right when the interface is parallel to the velocity gradient, i.e. cuts across the shear
   layers) would keep the cell stagnant until f ~ 1 - mu_fl/mu_max, the whole-cell switch
-  again. Pitfall: the cell value is only half of the discretisation; the face/corner viscosity
-  between two cells has to be a series mean too for the interface to sit at f inside the cell
-  (second order, tests/continuum/test_momentum_viscous.py on Poiseuille flow with a stagnant
-  annulus inside a cell); the solver's corner viscosity is a geometric mean
-  (`momentum_kernels.corner_viscosity`), with which the discrete no-slip line sits near the
-  centre of the last flowing cell and moves with f, first order;
+  again. Pitfall: the cell value is only half of the discretisation; the shear stresses live at
+  the cell corners, and a corner's viscosity decides where the discrete no-slip line sits. With
+  the geometric mean of the four cells' values (`momentum_kernels.corner_viscosity`) it sits
+  near the centre of the last flowing cell and moves with f, first order. The solver gives each
+  corner the quarter of a partly flowing cell nearest to it instead (`quarter_viscosity`, the
+  harmonic blend with the quarter's own fraction; `momentum_kernels.corner_viscosity_quarters`),
+  so a cell whose centre the boundary has not reached is held at its outer corners (measured
+  in tests/continuum/test_momentum_viscous.py on Poiseuille flow with a stagnant annulus inside
+  a cell, and on scene 6.1's paper mesh: the velocity-defined width at 0.47 m right after the
+  channel opens 6.8% off the stagnant-zone model's, against 9.4% with whole cells);
 * transition band: cells with f = 0 within `band_cells` face-neighbour steps of a cell with
   f > 0; in layer k = 1..n (k = 1 touches the flowing region) mu varies linearly from the mean
   flowing value to mu_max, mu = mu_mean + k/(n+1) (mu_max - mu_mean), mu_mean the mean of mu_fl
@@ -181,6 +185,23 @@ def pseudo_viscosity(params, critical_time, t, phi, volume, p, gamma_dot, fill=N
                               int(params.band_cells), mu_gran, flowing)
     bulk_viscosity(phi, mu_gran, params.mu_air, mu_b)
     return mu_gran, mu_b, flowing.astype(bool), mean, fraction
+
+
+def quarter_viscosity(mu_gran, fraction, quarter_fraction, mu_max):
+    """Granular viscosity of each quarter of every cell, (n_z, n_r, 2, 2), Pa s: in a partly
+    flowing cell (0 < f < 1) the harmonic blend with the quarter's own flowing fraction f_q,
+        1 / mu_q = f_q / mu_fl + (1 - f_q) / mu_max,
+    mu_fl the cell's flowing value, recovered from its (relaxed) mu_gran = blend(f, mu_fl), so
+    the quarters average back to the cell's value when f_q = f; every other cell (stagnant,
+    band, flowing) gives its mu_gran to all four quarters. For the corners
+    (`momentum_kernels.corner_viscosity_quarters`)."""
+    f = fraction[..., None, None]
+    partly = (f > 0.0) & (f < 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_fl = (1.0 / mu_gran[..., None, None] - (1.0 - f) / mu_max) / np.where(partly, f, 1.0)
+    inv_fl = np.maximum(np.where(partly, inv_fl, 1.0 / mu_max), 1.0 / mu_max)
+    blend = 1.0 / (quarter_fraction * inv_fl + (1.0 - quarter_fraction) / mu_max)
+    return np.where(partly, blend, np.broadcast_to(mu_gran[..., None, None], blend.shape))
 
 
 def critical_time_field(model, grid, subsamples=None):

@@ -127,3 +127,61 @@ def test_material_fraction_matches_quadrature_in_a_cone():
         assert np.all(err <= bound[rows] + 1e-12)
         assert err.max() < 1.0 / 16 and err.mean() < 0.005
         assert np.all((f >= 0) & (f <= 1))
+
+
+# --- quarters: what each corner of a partly flowing cell sees ---------------------------------
+
+def test_quarter_fractions_of_a_vertical_boundary():
+    """T_c = r / v: the boundary r_b = v t inside a ring. Each quarter gets the volume fraction
+    of r < r_b in its half of the ring's volume (inner: lo < r < r_h, r_h^2 = (lo^2 + hi^2) / 2)
+    to the midpoint rule of its 4 sample rings (within 1/8), lower and upper alike; the two
+    halves average to the cell's own fraction exactly (equal volumes)."""
+    hopper = Hopper(0.4, 0.6, 0.0, 0.05, 0.05)
+    grid = build_grid(hopper, FillSurface(0.6, 0.0, 0.4), 8, 6)       # dr = 0.05 m
+    ct = sample_critical_time(Field(hopper, v=1.0, c=0.0), grid)
+    full = np.ones(grid.shape)
+    for t in (0.105, 0.12, 0.13, 0.145):               # r_b inside ring 2 (0.10 - 0.15 m)
+        f = ct.fraction(t, full)
+        q = ct.quarter_fraction(t, full, f)
+        lo, hi = grid.r_faces[2], grid.r_faces[3]
+        r_h = np.sqrt(0.5 * (lo**2 + hi**2))
+        inner = (np.clip(t, lo, r_h) ** 2 - lo**2) / (r_h**2 - lo**2)
+        outer = (np.clip(t, r_h, hi) ** 2 - r_h**2) / (hi**2 - r_h**2)
+        assert np.allclose(q[:, 2, :, 0], inner, atol=1 / 8) and np.allclose(q[:, 2, :, 1], outer, atol=1 / 8)
+        assert np.allclose(0.5 * (q[:, 2, :, 0] + q[:, 2, :, 1]), f[:, 2, None], atol=1e-12)
+        assert np.array_equal(q[:, 2, 0], q[:, 2, 1])                  # lower = upper
+        # cells that are not partly flowing give all four quarters their own fraction
+        others = np.delete(np.arange(grid.n_r), 2)
+        assert np.array_equal(q[:, others], np.broadcast_to(f[:, others, None, None], q[:, others].shape))
+    # the boundary in the outer half: the inner quarters flow whole
+    q = ct.quarter_fraction(0.145, full, ct.fraction(0.145, full))
+    assert np.all(q[:, 2, :, 0] == 1.0) and np.all(q[:, 2, :, 1] < 1.0)
+
+
+def test_quarter_fractions_of_the_material_under_the_crater():
+    """The crater surface at z = 0.35 m halfway up row 3 (0.3 - 0.4 m); the material fills the
+    lowest `fill` of the row's cells. Full: lower quarters 0, upper 1 (cell 0.5). fill 0.75
+    (material to 0.375 m): cell 1/3, lower quarters 0, upper 1 (their material, 0.35 - 0.375 m,
+    is all above the surface). Where the material stays below the surface the cell is stagnant
+    and so are its quarters; a quarter without material takes the cell's fraction."""
+    hopper = Hopper(0.4, 0.6, 0.0, 0.05, 0.05)
+    grid = build_grid(hopper, FillSurface(0.6, 0.0, 0.4), 2, 6)
+    ct = sample_critical_time(Crater(hopper), grid)
+    t = 0.25
+    for c, cell, lower, upper in ((1.0, 0.5, 0.0, 1.0), (0.75, 1.0 / 3.0, 0.0, 1.0),
+                                  (0.5, 0.0, 0.0, 0.0), (0.25, 0.0, 0.0, 0.0)):
+        fill = np.ones(grid.shape)
+        fill[3] = c
+        f = ct.fraction(t, fill)
+        q = ct.quarter_fraction(t, fill, f)
+        assert np.allclose(f[3], cell, atol=1e-12)
+        assert np.allclose(q[3, :, 0], lower, atol=1e-12) and np.allclose(q[3, :, 1], upper, atol=1e-12)
+    # a partly flowing cell whose material is all in its lower half: the upper quarters, which
+    # hold none, take the cell's fraction
+    vertical = sample_critical_time(Field(hopper, v=1.0, c=0.0), grid)
+    fill = np.full(grid.shape, 0.25)
+    f = vertical.fraction(0.1, fill)                   # r_b = 0.1 m inside ring 0 (0 - 0.2 m)
+    q = vertical.quarter_fraction(0.1, fill, f)
+    assert 0.0 < f[0, 0] < 1.0
+    assert np.allclose(q[:, 0, 1], f[:, 0, None], atol=1e-12)
+    assert np.allclose(0.5 * (q[:, 0, 0, 0] + q[:, 0, 0, 1]), f[:, 0], atol=1e-12)

@@ -128,6 +128,15 @@ def annulus_exact_rate(a):
             + np.pi * G * (R**2 - a**2) ** 2 / (8 * MU_MAX))
 
 
+def annulus_corner_viscosity(grid, tc, mu, f):
+    """The solver's corners (`MomentumSolver._corner_viscosity`): of each cell's quarter nearest
+    the corner, phi = 1 (full cells, mu_b = mu_gran)."""
+    from continuum.viscosity import quarter_viscosity
+    full = np.ones(grid.shape)
+    mu_q = quarter_viscosity(mu, f, tc.quarter_fraction(0.0, full, f), MU_MAX)
+    return mk.corner_viscosity_quarters(np.ascontiguousarray(mu_q), grid.volume)
+
+
 def annulus_cell_viscosity(grid, hopper, a, subsamples):
     from continuum.viscosity import ViscosityParams, critical_time_field, pseudo_viscosity
     repose = np.radians(30.0)
@@ -138,18 +147,21 @@ def annulus_cell_viscosity(grid, hopper, a, subsamples):
     phi = np.full(grid.shape, 1.0)      # mu_b = mu_gran
     mu_gran, _, _, _, fraction = pseudo_viscosity(params, tc, 0.0, phi, grid.volume, p,
                                                   np.zeros(grid.shape))
-    return mu_gran, fraction
+    return mu_gran, fraction, tc
 
 
-def annulus_rate_error(n_r, a, subsamples=None):
-    """Relative error of the discrete flow rate (top row, fully developed) against Q(a)."""
+def annulus_rate_error(n_r, a, subsamples=None, quarters=False):
+    """Relative error of the discrete flow rate (top row, fully developed) against Q(a); corner
+    viscosities of whole cells (`corner_viscosity`) or, `quarters`, the solver's."""
     hopper = Hopper(R, PIPE_H, 0.0, 0.5 * R, R)
     grid = build_grid(hopper, FillSurface(PIPE_H, 0.0, R), n_r, PIPE_NZ)
-    mu, _ = annulus_cell_viscosity(grid, hopper, a, subsamples)
+    mu, f, tc = annulus_cell_viscosity(grid, hopper, a, subsamples)
+    mu_c = (annulus_corner_viscosity(grid, tc, mu, f) if quarters
+            else mk.corner_viscosity(mu, grid.volume))
     ur_id, uz_id, p_id, n = mk.number_unknowns(grid.area_r, grid.area_z, grid.volume)
-    rows, cols, vals, rhs = mk.assemble(
+    rows, cols, vals, rhs = mk.assemble_corners(
         grid.r_faces, grid.dr, grid.dz, grid.area_r, grid.area_z, grid.volume, ur_id, uz_id,
-        p_id, n, mu, np.full(grid.shape, 1e-30), 1.0, np.zeros((PIPE_NZ, n_r + 1)),
+        p_id, n, mu, mu_c, np.full(grid.shape, 1e-30), 1.0, np.zeros((PIPE_NZ, n_r + 1)),
         np.zeros((PIPE_NZ + 1, n_r)), np.zeros(n_r), np.zeros(n_r))
     A = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
     ids = uz_id[uz_id >= 0]
@@ -163,9 +175,9 @@ POSITIONS = (0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 0.95)    # of a within its cell
 MESHES = (8, 16, 32, 64)
 
 
-def annulus_errors(subsamples=None):
+def annulus_errors(subsamples=None, quarters=False):
     """errors[mesh, position], a = (0.6 n_r rounded down + s) dr."""
-    return np.array([[annulus_rate_error(n, (int(0.6 * n) + s) * R / n, subsamples)
+    return np.array([[annulus_rate_error(n, (int(0.6 * n) + s) * R / n, subsamples, quarters)
                       for s in POSITIONS] for n in MESHES])
 
 
@@ -175,7 +187,7 @@ def test_flowing_fraction_of_the_annulus_cells():
     hopper = Hopper(R, PIPE_H, 0.0, 0.5 * R, R)
     grid = build_grid(hopper, FillSurface(PIPE_H, 0.0, R), n_r, 4)
     a = 4.3 * R / n_r
-    mu, f = annulus_cell_viscosity(grid, hopper, a, None)
+    mu, f, _ = annulus_cell_viscosity(grid, hopper, a, None)
     lo, hi = grid.r_faces[:-1], grid.r_faces[1:]
     exact = (np.clip(a, lo, hi) ** 2 - lo**2) / (hi**2 - lo**2)
     assert np.allclose(f, exact[None, :], atol=1.0 / 16)
@@ -241,12 +253,12 @@ def test_harmonic_blend_is_second_order_wherever_the_interface_falls():
         assert np.all(orders(other) < 1.2), (name, orders(other))
 
 
-def test_solver_operator_with_a_stagnant_annulus_inside_a_cell():
-    """The solver's own operator (momentum_kernels.assemble) with the cell viscosities of
-    `pseudo_viscosity` from sub-cell T_c samples (harmonic blend in the partly flowing ring)
-    against the whole-cell switch at the centroid (subsamples = 0). Both converge at first
-    order: the solver's corner viscosity is the geometric mean of the four cells around a
-    corner (`momentum_kernels.corner_viscosity`), and between a flowing ring and a stagnant one
+def test_whole_cell_corners_with_a_stagnant_annulus_inside_a_cell():
+    """The solver's operator (momentum_kernels.assemble) with whole-cell corner viscosities and
+    the cell viscosities of `pseudo_viscosity` from sub-cell T_c samples (harmonic blend in the
+    partly flowing ring) against the whole-cell switch at the centroid (subsamples = 0). Both
+    converge at first order: the corner viscosity is the geometric mean of the four cells around
+    a corner (`momentum_kernels.corner_viscosity`), and between a flowing ring and a stagnant one
     (mu_max / mu_fl = 1e4 here) it is sqrt(mu_fl mu_max), so the discrete no-slip line sits near
     the centre of the last flowing ring rather than at a. The fraction makes that line move
     with a inside the cell instead of jumping a whole cell at the centroid: measured at 8 .. 64
@@ -262,15 +274,34 @@ def test_solver_operator_with_a_stagnant_annulus_inside_a_cell():
     assert np.all(frac < 0.0)            # the flowing channel is too narrow, never too wide
 
 
-@pytest.mark.xfail(strict=True, reason="measured: first order (0.45, 0.22, 0.11, 0.055 at 8..64 "
-                   "rings; error -0.019 .. -0.055 at 64 rings depending on where a falls): the "
-                   "geometric-mean corner viscosity of momentum_kernels.corner_viscosity puts the "
-                   "no-slip line near the last flowing ring's centre; with a series (harmonic) "
-                   "mean across the interface the same operator gives 0.10, 0.022, 0.0053, 0.0013 "
+def test_quarter_corners_hold_the_annulus_where_the_samples_put_it():
+    """The solver's corners (each cell's quarter nearest the corner, `viscosity.
+    quarter_viscosity`, `momentum_kernels.corner_viscosity_quarters`) against whole-cell
+    corners on the same annulus flows: never worse, wherever a falls, and for a in the inner
+    half of its ring (positions 0.2-0.5) second-order-like, >10x better at 64 rings. Measured at
+    8/16/32/64 rings, worst over positions 0.2-0.5: 0.126, 0.012, 0.0038, 0.0018 (whole cells
+    0.24, 0.11, 0.055, 0.029). Beyond the middle the partly flowing ring's outer quarter meets
+    the stagnant ring in a geometric mean, stiffer than the series value, and the error stays
+    first order (position 0.8: -0.030 at 64 rings, whole cells -0.043); at 0.05 no sample of
+    the ring is reached yet and both are the same."""
+    quarters, whole = annulus_errors(None, True), annulus_errors(None)
+    assert np.all(np.abs(quarters) <= np.abs(whole) + 1e-12), (quarters, whole)
+    inner = [POSITIONS.index(x) for x in (0.2, 0.35, 0.5)]
+    q_in, w_in = np.abs(quarters[:, inner]).max(axis=1), np.abs(whole[:, inner]).max(axis=1)
+    assert q_in[-1] < 0.1 * w_in[-1] and q_in[-1] < 2.5e-3, (q_in, w_in)
+    assert np.all(orders(q_in)[1:] > 1.0), (q_in, orders(q_in))
+
+
+@pytest.mark.xfail(strict=True, reason="measured with the solver's quarter corners: first order "
+                   "(worst 0.45, 0.22, 0.11, 0.055 at 8..64 rings, set by a at 0.05 of its ring, "
+                   "where no sample is reached yet, and -0.044 at 0.95); second-order-like for a "
+                   "in the inner half of its ring (test_quarter_corners_hold_the_annulus_where_the_"
+                   "samples_put_it); with a series (harmonic) mean across the interface the "
+                   "reference operator gives 0.10, 0.022, 0.0053, 0.0013 "
                    "(test_harmonic_blend_is_second_order_wherever_the_interface_falls)")
 def test_solver_operator_annulus_second_order():
     """Issue-3 grade: the solver's flow rate with a sub-cell annulus converges at second order,
     independent of where a falls in its cell."""
-    e = annulus_errors(None)
+    e = annulus_errors(None, True)
     worst = np.abs(e).max(axis=1)
     assert np.all(orders(worst) > 1.9) and worst[-1] < 2e-3, worst

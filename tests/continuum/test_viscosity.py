@@ -85,3 +85,25 @@ def test_partly_flowing_cells_blend_harmonically_and_the_band_stays_monotone():
     one = np.ones((1, 1))
     for t, expected in ((-1.0, 0.0), (1.0, 0.5), (2.0, 1.0)):
         assert pseudo_viscosity(params, tc2, t, 0.66 * one, one, one, one)[4][0, 0] == expected
+
+
+def test_quarter_viscosity_blends_each_quarter_with_its_own_fraction():
+    """A partly flowing cell's quarters take the harmonic blend with their own fraction and the
+    cell's flowing value; a quarter at the cell's fraction gets the cell's viscosity back;
+    stagnant, band and flowing cells give theirs to all quarters."""
+    from continuum.viscosity import quarter_viscosity
+    mu_max, mu_fl = 1e6, 250.0
+    f = np.array([[0.0, 0.3, 1.0, 0.0]])
+    mu_gran = np.array([[mu_max, 1.0 / (0.3 / mu_fl + 0.7 / mu_max), mu_fl, 4e5]])   # 4e5: band
+    fq = np.zeros((1, 4, 2, 2))
+    fq[0, 1] = [[0.0, 0.6], [0.3, 1.0]]
+    fq[0, 2] = 0.5                     # ignored: the cell is flowing whole
+    mu_q = quarter_viscosity(mu_gran, f, fq, mu_max)
+    assert mu_q.shape == (1, 4, 2, 2)
+    for b in range(2):
+        for a in range(2):
+            assert mu_q[0, 0, a, b] == mu_max and mu_q[0, 2, a, b] == mu_fl and mu_q[0, 3, a, b] == 4e5
+    assert mu_q[0, 1, 0, 0] == pytest.approx(mu_max, rel=1e-9)                  # f_q = 0
+    assert mu_q[0, 1, 1, 1] == pytest.approx(mu_fl, rel=1e-9)                   # f_q = 1
+    assert mu_q[0, 1, 1, 0] == pytest.approx(mu_gran[0, 1], rel=1e-12)          # f_q = f
+    assert mu_q[0, 1, 0, 1] == pytest.approx(1.0 / (0.6 / mu_fl + 0.4 / mu_max), rel=1e-9)
