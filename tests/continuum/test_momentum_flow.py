@@ -61,17 +61,18 @@ def test_outlet_flux_and_discrete_divergence():
     assert stats["flowing"].sum() == np.count_nonzero(solver.flowing_fraction > 0)
 
 
-@pytest.mark.parametrize("subsamples", [0, None], ids=["whole_cell", "sub_cell"])
-@pytest.mark.xfail(strict=True, reason="measured on this 7 x 20 mesh with phi frozen, every step "
-                   "from 1 s after the channel reaches the surface (3.8 s) to 8 s: whole-cell "
-                   "switch 1.70e-3 of the outlet speed at 5.11 s (8% of the steps above 1e-3), "
-                   "sub-cell fraction 1.12e-3 at 7.33 s (0.1%; 1.18e-3 at 3.61 s just before the "
-                   "window); stagnant cells next to an almost full partly flowing cell. On the "
-                   "paper's 14 x 40 mesh it passes (test_scene_6_1_outlet_rate_balance_"
-                   "stagnant_speed_and_end)")
+@pytest.mark.parametrize("subsamples", [
+    pytest.param(0, id="whole_cell", marks=pytest.mark.xfail(strict=True, reason=(
+        "measured on this 7 x 20 mesh with phi frozen, every step from 1 s after the channel "
+        "reaches the surface (3.8 s) to 8 s: the whole-cell switch at the centroid gives "
+        "1.70e-3 of the outlet speed at 5.11 s (341 of 4168 steps above 1e-3)"))),
+    pytest.param(None, id="sub_cell")])
 def test_stagnant_speed_on_a_coarse_mesh(subsamples):
     """Issue 3: speed in stagnant cells (not flowing, holding material) below 1e-3 of the outlet
-    speed once the channel is open, on half the paper's mesh."""
+    speed once the channel is open, on half the paper's mesh. With the sub-cell fraction and the
+    solver's quarter corners: 7.25e-4 at 7.33 s, no step above 1e-3 (whole-cell corners gave
+    1.12e-3: a stagnant cell next to an almost full partly flowing cell was dragged through the
+    corners they share)."""
     grid, model, solver, phi = scene_6_1()
     if subsamples == 0:
         solver.use_critical_time(model.critical_time(grid.r_centroid, grid.z_centroid))
