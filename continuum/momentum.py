@@ -17,8 +17,10 @@ divergence-free in every cell, full, partly filled or empty.
 Discretisation (finite volumes on the staggered AxiGrid layout of `momentum_kernels`):
 * Face control volumes are open face area times spacing; viscous fluxes cross cell-centre
   surfaces (area = cell open volume / spacing, viscosity of the cell) and corner surfaces
-  (half of the adjacent open face areas, geometric mean viscosity of the open cells at the
-  corner; the closed part of a surface is wall and carries the no-slip shear; between two
+  (half of the adjacent open face areas; viscosity: the geometric mean over the open cells at
+  the corner of each cell's quarter nearest to it, `_corner_viscosity`, so that a cell the
+  stagnant-zone boundary crosses is flowing at the corners on its flowing side and stagnant at
+  the others; the closed part of a surface is wall and carries the no-slip shear; between two
   open radial faces one above the other, the mean of their areas times dr / dz, so that a cut
   face and the open face above it exchange one flux: conservative, and the velocity block is
   symmetric). The hoop

@@ -104,16 +104,21 @@ in results/benchmarks/flow_scene_6_1.json, the README's table):
   viscous than the material around the channel base (10^2-10^3.4 Pa s), so the outlet drew air
   rather than solids from the slopes. With the avalanche donors restricted to flowing cells the
   rate held only to 256.7 s; hence donors are all but the dead zone. End of discharge (rate
-  below Q / 2) 275.2 s, -0.35% of the model's; the paper's 250 s corresponds to 1.08e-3 m^3/s
+  below Q / 2) 275.7 s, -0.17% of the model's; the paper's 250 s corresponds to 1.08e-3 m^3/s
   with the scene's dischargeable volume (0.2707 m^3), not Table 1's 0.98e-3.
-* Stagnant speed (cells holding material whose flowing fraction is 0): 6.2e-4 of the outlet
-  speed at most, sampled every 250 steps; 7.7e-4 every 25 steps (flow_scene_6_1_fine25.json),
-  at 3.9 s, in a band cell right after a ring crosses T_c; outside the band below 5.7e-4.
+* Stagnant speed (cells holding material whose flowing fraction is 0): 6.0e-4 of the outlet
+  speed at most, sampled every 250 or every 25 steps (flow_scene_6_1_fine25.json), at 4.0 s,
+  in a band cell right after a ring crosses T_c; outside the band below 5.5e-4.
 * Width at 0.47 m (speed above 1e-3 of the outlet speed, air counting as inside): max error
-  10.9% at 3.75 s, 8.3% around 7 s and from 150 s, mean 2.4% for t <= 160 s; a partly flowing
-  cell moves as a whole, so the boundary is resolved to half a cell (1.2 cm of a 0.25-0.45 m
-  width). The flowing region of the viscosity (the material's sub-cell fraction) is within 0.8%
-  of the model's; the Courant-limited step on the 2x mesh gives 4.9%, 4x 1.8%.
+  8.3% at 155 s while the crater comes down through 0.47 m, 7.1% right after the channel
+  opens, within 4.7% from 10 to 140 s, mean 2.0% for t <= 160 s. A partly flowing cell's
+  corners take its quarters' viscosities (`momentum.MomentumSolver._corner_viscosity`), so a
+  ring whose centre the boundary has not reached creeps with the stagnant material (with
+  whole-cell corners it moved at just above the threshold: 10.9% at 3.75 s); what is left is
+  one speed sample per ring: the 1e-3 crossing between a flowing ring and a stagnant one lands
+  next to the stagnant ring's centre. The flowing region of the viscosity (the material's
+  sub-cell fraction) is within 0.8% of the model's; the Courant-limited step on the 2x mesh
+  gives 3.3%, 4x 1.7%.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume below its round-off bound after the transport (`negative_species`:

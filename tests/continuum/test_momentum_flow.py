@@ -311,13 +311,14 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
 @pytest.mark.xfail(strict=True, reason="measured (results/benchmarks/flow_scene_6_1.json): outlet "
                    "rate falls below Q after 270.0 s, inside the 5 s-before-the-model's-end window "
                    "(the model's crater apex is below the outlet plane from 268.8 s); "
-                   "velocity-defined width error up to 10.9% at 3.75 s (8.3% at 7 s and from "
-                   "150 s, 5.3% in 10-140 s): a partly flowing cell moves as a whole, and at "
-                   "3.75 s the 1e-3 threshold is 2x the creep of the next stagnant cell, so the "
-                   "boundary sits up to half a cell outside the model's; with the Courant step "
-                   "the same width is within 4.9% on the 2x mesh and 1.8% on the 4x mesh "
-                   "(results/benchmarks/flow_ladder.md); end 275.2 s is +10.1% of the paper's "
-                   "250 s (the model's own end with Table 1's Q is 276.2 s)")
+                   "velocity-defined width error up to 8.3% at 155 s while the crater comes down "
+                   "through 0.47 m (7.1% right after the channel opens, 4.7% in 10-140 s): one "
+                   "speed sample per ring, and between a flowing ring and the next, stagnant one "
+                   "the 1e-3 crossing lands next to the stagnant ring's centre, 0.8 of a ring "
+                   "outside the model's boundary; with the Courant step the same width is within "
+                   "3.3% on the 2x mesh and 1.7% on the 4x mesh (results/benchmarks/flow_ladder.md); "
+                   "end 275.7 s is +10.3% of the paper's 250 s (the model's own end with Table "
+                   "1's Q is 276.2 s)")
 def test_scene_6_1_full_discharge():
     """Issue 3 item 6 as written: rate to 5 s before the model's end, width at 0.47 m for
     t <= 160 s, end within 8% of the paper's 250 s (the stagnant speed passes, above)."""
