@@ -40,6 +40,7 @@ from continuum.case import load_case  # noqa: E402
 from continuum.momentum_closure import (build_momentum_grid, build_momentum_solver,  # noqa: E402
                                         simulate_momentum)
 from continuum.momentum_discharge import discharge_end, flow_diagnostics  # noqa: E402
+from continuum.output import finite_or_null  # noqa: E402
 from continuum.run import build_model  # noqa: E402
 from continuum.viscosity import critical_time_field  # noqa: E402
 
@@ -270,7 +271,9 @@ def main(argv=None):
     np.savetxt(table, np.column_stack([cols[c] for c in names]), delimiter=",",
                header=",".join(names), comments="")
     write_text(out / f"flow_scene_6_1{tag}.csv", table.getvalue())
-    write_text(out / f"flow_scene_6_1{tag}.json", json.dumps(summary, indent=2) + "\n")
+    # NaN (an end the run does not reach) as null: JSON has no NaN
+    write_text(out / f"flow_scene_6_1{tag}.json",
+               json.dumps(finite_or_null(summary), indent=2, allow_nan=False) + "\n")
     print(json.dumps(summary, indent=2))
 
 

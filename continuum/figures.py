@@ -82,7 +82,12 @@ def plot_width(h5_path, png_path):
     ax.plot(st["series_time"], st["width"], "b-", label="stagnant-zone model")
     with h5py.File(h5_path, "r") as f:
         if "flow" in f:
-            ax.plot(f["flow/time"][()], f["flow/width"][()], "r.", ms=2,
+            # from the moment the channel reaches the surface: before it, the whole fill
+            # creeps above the threshold while the pseudo-viscosity sets in, and there is no
+            # flowing zone to compare
+            t, w = f["flow/time"][()], f["flow/width"][()]
+            shown = t > st["channel_reaches_surface_s"]
+            ax.plot(t[shown], w[shown], "r.", ms=2,
                     label="momentum flow (|u| > 1e-3 outlet speed)")
             ax.legend(fontsize=7, loc="lower right")
     ax.set_xlabel("t (s)")

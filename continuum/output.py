@@ -62,13 +62,13 @@ def write_result(path, case, groups, attrs=None):
     os.replace(tmp, path)
 
 
-def _finite_or_null(value):
+def finite_or_null(value):
     """NaN and infinities as None: JSON has no NaN (Python writes a bare `NaN` that strict
     readers refuse); in a summary they mean "not defined for this run"."""
     if isinstance(value, dict):
-        return {k: _finite_or_null(v) for k, v in value.items()}
+        return {k: finite_or_null(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_finite_or_null(v) for v in value]
+        return [finite_or_null(v) for v in value]
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
@@ -80,6 +80,6 @@ def write_summary(path, summary):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(json.dumps(_finite_or_null(summary), indent=2, sort_keys=False,
+    tmp.write_text(json.dumps(finite_or_null(summary), indent=2, sort_keys=False,
                               allow_nan=False) + "\n")
     os.replace(tmp, path)
