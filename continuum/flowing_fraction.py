@@ -75,6 +75,9 @@ class SubcellCriticalTime:
         """(n_z, n_r, 2, 2): the flowing share of the material in each quarter of every cell at
         time t, s (lower/upper, inner/outer; module docstring "Quarters"); `fill` as in
         `fraction`, `cell_fraction` the cells' own f (`fraction(t, fill)`)."""
+        if self.row_times is None:
+            raise ValueError("quarter_fraction needs the samples by sub-row (row_times, "
+                             "row_weight), as sample_critical_time builds them")
         out = np.empty(self.onset.shape + (2, 2))
         quarter_fraction_kernel(self.row_times, self.row_weight, float(t),
                                 np.ascontiguousarray(fill, dtype=float),

@@ -296,9 +296,13 @@ class MomentumSolver:
     def viscosity(self, phi, t):
         """(mu_gran, mu_b, flowing mask, mean flowing mu, flowing fraction) from the current p
         and strain rate."""
-        fill = np.minimum(phi / self.outlet_packing, 1.0)     # material share of each cell
         return pseudo_viscosity(self.params, self._tc, t, phi, self.grid.volume,
-                                self.p, self.gamma_dot, fill)
+                                self.p, self.gamma_dot, self.material_share(phi))
+
+    def material_share(self, phi):
+        """phi / phi_fill, at most 1: the material's share of each cell's open volume, which
+        the flowing fraction of the material reads (`flowing_fraction`)."""
+        return np.minimum(phi / self.outlet_packing, 1.0)
 
     def max_time_step(self):
         """Time step for the next transport step, s: CFL-limited, at most max_step."""
@@ -463,7 +467,7 @@ class MomentumSolver:
         mu_air = self.params.mu_air
         if not isinstance(self._tc, SubcellCriticalTime):
             return mk.corner_viscosity(phi * mu_gran + (1.0 - phi) * mu_air, self.grid.volume)
-        fill = np.minimum(phi / self.outlet_packing, 1.0)
+        fill = self.material_share(phi)
         mu_q = quarter_viscosity(mu_gran, fraction, self._tc.quarter_fraction(t, fill, fraction),
                                  self.params.mu_max)
         ph = phi[..., None, None]

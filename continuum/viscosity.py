@@ -194,7 +194,8 @@ def quarter_viscosity(mu_gran, fraction, quarter_fraction, mu_max):
     mu_fl the cell's flowing value, recovered from its (relaxed) mu_gran = blend(f, mu_fl), so
     the quarters average back to the cell's value when f_q = f; every other cell (stagnant,
     band, flowing) gives its mu_gran to all four quarters. For the corners
-    (`momentum_kernels.corner_viscosity_quarters`)."""
+    (`momentum_kernels.corner_viscosity_quarters`). The blend is `granular_viscosity`'s law,
+    written here with 1 / mu_fl (the two agree to round-off, tested)."""
     f = fraction[..., None, None]
     partly = (f > 0.0) & (f < 1.0)
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -107,3 +107,22 @@ def test_quarter_viscosity_blends_each_quarter_with_its_own_fraction():
     assert mu_q[0, 1, 1, 1] == pytest.approx(mu_fl, rel=1e-9)                   # f_q = 1
     assert mu_q[0, 1, 1, 0] == pytest.approx(mu_gran[0, 1], rel=1e-12)          # f_q = f
     assert mu_q[0, 1, 0, 1] == pytest.approx(1.0 / (0.6 / mu_fl + 0.4 / mu_max), rel=1e-9)
+
+
+def test_quarter_blend_is_the_cell_blend_of_granular_viscosity():
+    """The quarters use the law of `granular_viscosity` (one cell, f = 0.3, no band): a quarter
+    at the cell's fraction gets the cell's mu_gran back, one at f_q = 1 the Drucker-Prager
+    value, to round-off."""
+    from continuum.viscosity import granular_viscosity, quarter_viscosity
+    mu_max, sin_phi, packing, reg, mu_min = 1e6, np.sin(np.radians(34.0)), 0.66, 0.1, 1.0
+    p, gamma = np.array([[3000.0]]), np.array([[2.0]])
+    f = np.array([[0.3]])
+    mu_gran, flowing = np.empty((1, 1)), np.zeros((1, 1), dtype=np.int64)
+    granular_viscosity(f, np.full((1, 1), packing), np.ones((1, 1)), p, gamma, sin_phi, packing,
+                       reg, mu_min, mu_max, 0, mu_gran, flowing)
+    mu_fl = drucker_prager(3000.0, 2.0, sin_phi, packing, reg, mu_min, mu_max)
+    fq = np.array([[[[0.3, 1.0], [0.0, 0.3]]]])
+    mu_q = quarter_viscosity(mu_gran, f, fq, mu_max)
+    assert mu_q[0, 0, 0, 0] == pytest.approx(mu_gran[0, 0], rel=1e-12)
+    assert mu_q[0, 0, 0, 1] == pytest.approx(mu_fl, rel=1e-9)
+    assert mu_q[0, 0, 1, 0] == pytest.approx(mu_max, rel=1e-9)
