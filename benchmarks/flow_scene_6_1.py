@@ -16,7 +16,8 @@ moment the model's crater apex reaches the outlet plane, 268.8 s of its 276.2 s,
 material is left above the orifice), flowing-zone
 width at 0.47 m within 8% of the stagnant-zone model for t <= 160 s (the speed threshold 1e-3
 of the outlet speed on the rows' speeds interpolated to 0.47 m; also recorded: at 1e-2, with
-each row's width interpolated instead ("width_rows"), and the widths of the flowing mask and of
+each row's width interpolated instead ("width_rows"), the outer face of the last ring above the
+threshold ("width_faces", the finite-volume reading), and the widths of the flowing mask and of
 the flowing fraction, `momentum_discharge.flow_diagnostics`), stagnant speed below 1e-3
 of the outlet speed once the channel is open, discharge end within 8% of 250 s, volume balance
 1e-10. The end of discharge is the first time after which the material rate stays below Q / 2.
@@ -72,8 +73,8 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
     t_end = t_end or 1.1 * model.discharge_end_time
     packing = case.fill_solids_fraction
     samples = {k: [] for k in ("t", "stagnant_ratio", "stagnant_ratio_outside_band", "width",
-                               "width_1e-3", "width_mask", "width_rows", "width_rows_1e-3",
-                               "width_fraction", "outlet_speedup")}
+                               "width_1e-3", "width_faces_1e-3", "width_mask", "width_rows",
+                               "width_rows_1e-3", "width_fraction", "outlet_speedup")}
     wall0 = time.perf_counter()
 
     def monitor(t, solver, phi, flowing):
@@ -128,6 +129,7 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
                   - sum(st["lost_through_top_m3"])) / initial
     w3, w2, wm = werr("width_1e-3"), werr("width"), werr("width_mask")
     wr3, wr2, wf = werr("width_rows_1e-3"), werr("width_rows"), werr("width_fraction")
+    w3f = werr("width_faces_1e-3")
     ratio_after = cols["stagnant_ratio"][after]
     summary = {
         "scene": "6.1", "case": str(CASE.relative_to(ROOT)), "mesh": list(grid.shape[::-1]),
@@ -161,6 +163,9 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
         "width_rows_1e-3_rel_error_max_at_s": wr3[2],
         "width_rows_1e-2_rel_error_max_t_le_160": wr2[0],
         "width_rows_1e-2_rel_error_mean_t_le_160": wr2[1],
+        "width_faces_1e-3_rel_error_max_t_le_160": w3f[0],
+        "width_faces_1e-3_rel_error_mean_t_le_160": w3f[1],
+        "width_faces_1e-3_rel_error_max_at_s": w3f[2],
         "width_tc_mask_rel_error_max_t_le_160": wm[0],
         "width_flowing_fraction_rel_error_max_t_le_160": wf[0],
         "discharge_end_s": end, "discharge_end_model_s": t_model_end,
@@ -265,8 +270,9 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     tag = ("" if args.refine == 1 else f"_x{args.refine}") + args.tag
     names = ["t", "outlet_material_rate", "outlet_speedup", "stagnant_ratio",
-             "stagnant_ratio_outside_band", "width", "width_1e-3", "width_mask", "width_rows",
-             "width_rows_1e-3", "width_fraction", "width_stagnant_model", "discharged"]
+             "stagnant_ratio_outside_band", "width", "width_1e-3", "width_faces_1e-3", "width_mask",
+             "width_rows", "width_rows_1e-3", "width_fraction", "width_stagnant_model",
+             "discharged"]
     table = io.StringIO()
     np.savetxt(table, np.column_stack([cols[c] for c in names]), delimiter=",",
                header=",".join(names), comments="")

@@ -47,6 +47,12 @@ Diagnostics (every `sample_every` steps):
     - "width_rows", "width_rows_1e-3": each row's width at the threshold, interpolated
       linearly in z: the boundary radius r_b(z) sampled at the row centres, a smooth function
       of z, interpolated as such;
+    - "width_faces_1e-3": the finite-volume reading of the level's speeds: a ring is flowing
+      when its speed is at or above the threshold, and the zone ends at the outer face of the
+      last flowing ring from the axis (`speed_width_faces`). The solver holds a ring still
+      until the boundary passes its centre, so this reading is off by up to half a ring,
+      inwards or outwards; the interpolating estimators lean outwards. Recorded to show that
+      the paper mesh's width error is set by the rings, not by the estimator;
   also "width_mask" (2 x the outer face radius of the flowing mask) and "width_fraction" (the
   equivalent width of the flowing fraction, 2 sqrt(sum f (r_i+1^2 - r_i^2)), interpolated in z
   the same way): the stagnant-zone field as the solver samples it. NaN once the free surface at
@@ -88,6 +94,14 @@ def speed_width(speed, r_centers, threshold):
     return 2.0 * (r_centers[k - 1] + frac * (r_centers[k] - r_centers[k - 1]))
 
 
+def speed_width_faces(speed, r_faces, threshold):
+    """Width 2 r (m) of the rings from the axis whose speed is at or above `threshold` (m/s):
+    twice the outer face radius of the last of them; 0 if the axis ring is below threshold."""
+    above = speed >= threshold
+    k = len(speed) if above.all() else int(np.argmin(above))
+    return 2.0 * r_faces[k]
+
+
 def level_speed(speed, grid, height):
     """Cell speeds interpolated linearly in z to `height` (m), per ring."""
     zc = grid.z_centers
@@ -117,7 +131,8 @@ def band_cells(flowing):
 def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_threshold=1e-2):
     """The issue-3 numbers of the solver's current velocity field (module docstring):
     stagnant_ratio, stagnant_ratio_outside_band (speed over the outlet speed Q / A_out at s = 1),
-    width, width_1e-3 (speed thresholds flow_threshold and 1e-3 of the outlet speed) and
+    width, width_1e-3 (speed thresholds flow_threshold and 1e-3 of the outlet speed),
+    width_faces_1e-3 (the outer face of the last ring at or above 1e-3 of it) and
     width_mask (of `flowing`, the solver's onset mask stats["flowing"]), width_rows,
     width_rows_1e-3 (row widths interpolated in z) and width_fraction (of the solver's flowing
     fraction), m, at `width_height` (NaN once the wall ring there is empty)."""
@@ -144,6 +159,7 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
         inside = np.where(air, np.maximum(speed, u_out), speed)
         w = speed_width(lvl, grid.r_centers, flow_threshold * u_out)
         w3 = speed_width(lvl, grid.r_centers, 1e-3 * u_out)
+        w3f = speed_width_faces(lvl, grid.r_faces, 1e-3 * u_out)
         wm = speed_width(level_speed(flowing.astype(float), grid, width_height),
                          grid.r_centers, 0.5)
         wr = level_rows(lambda row: speed_width(row, grid.r_centers, flow_threshold * u_out),
@@ -154,10 +170,10 @@ def flow_diagnostics(solver, phi, flowing, width_height, max_packing, flow_thres
         wf = level_rows(lambda row: 2.0 * np.sqrt(np.dot(row, ring)),
                         solver.flowing_fraction, grid, width_height)
     else:
-        w = w3 = wm = wr = wr3 = wf = np.nan
+        w = w3 = w3f = wm = wr = wr3 = wf = np.nan
     return {"stagnant_ratio": ratio, "stagnant_ratio_outside_band": ratio_out, "width": w,
-            "width_1e-3": w3, "width_mask": wm, "width_rows": wr, "width_rows_1e-3": wr3,
-            "width_fraction": wf}
+            "width_1e-3": w3, "width_faces_1e-3": w3f, "width_mask": wm, "width_rows": wr,
+            "width_rows_1e-3": wr3, "width_fraction": wf}
 
 
 def run_discharge(solver, phi0, t_end, width_height, max_packing, sample_every=100,

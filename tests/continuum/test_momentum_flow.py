@@ -211,6 +211,22 @@ def test_width_counts_the_air_over_the_crater_as_inside_the_flowing_zone():
     assert d["width_1e-3"] == pytest.approx(edge, rel=1e-12)
     assert d["width_rows_1e-3"] == pytest.approx(edge, rel=1e-12)
     assert d["width"] > 2 * grid.r_centers[5]
+    assert d["width_faces_1e-3"] == pytest.approx(2 * grid.r_faces[6], rel=1e-12)
+
+
+def test_face_width_is_the_outer_face_of_the_last_flowing_ring():
+    """speed_width_faces reads the speeds as cell values: the zone ends at the outer face of
+    the last ring from the axis at or above the threshold (a slow ring further out that moves
+    above it does not count), 0 when the axis ring is below it, the wall when all rings are
+    above it; speed_width on the same speeds crosses between that ring's centre and the next."""
+    from continuum.momentum_discharge import speed_width, speed_width_faces
+    r_faces = np.linspace(0.0, 0.5, 11)
+    r_centers = 0.5 * (r_faces[1:] + r_faces[:-1])
+    speed = np.r_[0.8, 0.7, 0.5, 0.3, 1e-5, 1e-5, 2e-3, 1e-5, 1e-5, 1e-5]
+    assert speed_width_faces(speed, r_faces, 1e-3) == pytest.approx(2 * r_faces[4])
+    assert 2 * r_centers[3] < speed_width(speed, r_centers, 1e-3) < 2 * r_centers[4]
+    assert speed_width_faces(np.r_[1e-4, speed[1:]], r_faces, 1e-3) == 0.0
+    assert speed_width_faces(np.full(10, 1.0), r_faces, 1e-3) == pytest.approx(1.0)
 
 
 def test_stagnant_ratio_counts_material_the_viscosity_holds_still():
@@ -268,8 +284,8 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     apex reaches the outlet plane (268.8 s: no material left above the orifice; measured 2e-11,
     the surface avalanche keeps the channel fed, `continuum.momentum_avalanche`); speed in
     stagnant cells (flowing fraction 0, holding material) below 1e-3 of the outlet speed from
-    1 s after the channel reaches the surface (measured 6.2e-4 sampled every 250 steps as here,
-    7.7e-4 every 25 steps, results/benchmarks/flow_scene_6_1_fine25.json: the sub-cell flowing
+    1 s after the channel reaches the surface (measured 6.0e-4 sampled every 250 steps as here,
+    and every 25 steps, results/benchmarks/flow_scene_6_1_fine25.json: the sub-cell flowing
     fraction, `continuum.flowing_fraction`); discharge end within 8% of the stagnant-zone
     model's 276.2 s (measured 276.2 s). Also: the flowing region the solver's viscosity uses
     (the flowing fraction f of the sub-cell T_c samples, of the material in partly filled
