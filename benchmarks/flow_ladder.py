@@ -156,7 +156,9 @@ def run_point(scene, refine, setting):
 # continuum/ source hashes that give bitwise the same curves (re-run and compared, L2 = 0):
 # 1ca88c88b72f differs from 64d10511c5da by the coupled band LU's RCM call, the Cholesky
 # fallback and a stats field (6.2 1x courant and 6.3 1x fast re-run at 1ca88c88b72f: same curves)
-EQUIVALENT_CODE = {"1ca88c88b72f": "64d10511c5da"}
+# 2f8b09af4d87 differs from 0f66b7413943 by one more width reading in flow_diagnostics
+# (width_faces_1e-3; 6.2 1x courant re-run at 2f8b09af4d87: same curves and widths)
+EQUIVALENT_CODE = {"1ca88c88b72f": "64d10511c5da", "2f8b09af4d87": "0f66b7413943"}
 
 
 def _same_code(row):
