@@ -208,19 +208,22 @@ def run_case(scene, overrides):
     return row
 
 
-def markdown(rows, env):
-    lines = [f"Stress matrix, both flow closures ({env['date']}, {env['cpu']}, numba {env['numba']} "
-             f"with {env['numba_threads']} threads, numpy {env['numpy']}, Python {env['python']}). "
+def markdown(rows):
+    # rows kept from earlier runs (--only, --skip-long) carry their own machine: name it per row
+    lines = ["Stress matrix, both flow closures (the date, machine and numba thread count of "
+             "each row are in its last column; its versions in stress.csv). "
              "`benchmarks/stress_matrix.py`; pass = bounded, conserving run or a clear refusal.", "",
-             "| case | outcome | conservation error | min species volume (m³) | max solids fraction, start / end | steps | wall (s) | note |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| case | outcome | conservation error | min species volume (m³) | max solids fraction, start / end | steps | wall (s) | note | run |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fmt = lambda x: f"{x:.3g}" if isinstance(x, float) else str(x)
+        threads = int(float(r["numba_threads"]))
         lines.append(f"| {r['case']} | {r['outcome']} | {fmt(r['conservation_error'])} | "
                      f"{fmt(r['min_species_volume_m3'])} | "
                      f"{fmt(r['max_solids_fraction_initial'])} / {fmt(r['max_solids_fraction_final'])} | "
                      f"{r['steps']} | {r['wall_time_s']} | "
-                     f"{r['message'] or r['step_limited_by']} |")
+                     f"{r['message'] or r['step_limited_by']} | "
+                     f"{r['date']}, {r['cpu']}, {threads} thread{'s' if threads > 1 else ''} |")
     return "\n".join(lines) + "\n"
 
 
@@ -266,7 +269,7 @@ def main():
     if args.only or args.skip_long:                 # keep the rows of the cases not run
         rows = merge_rows(rows)
     write_table(OUT_CSV, rows)
-    write_text(OUT_MD, markdown(rows, env))
+    write_text(OUT_MD, markdown(rows))
     bad = [r["case"] for r in rows if r["outcome"] == "FAILED"]
     if bad:
         print("FAILED:", bad)
