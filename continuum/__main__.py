@@ -1,6 +1,8 @@
 """Command line of the continuum stage.
 
     python -m continuum run CASE.yaml [--out RESULT.h5] [--summary summary.json] [--set key=value ...]
+                                            also writes RESULT.xdmf (ParaView) and outlet.csv
+                                            (the outlet stream, a row per sample interval)
     python -m continuum check CASE.yaml     validate a scene file and print the merged parameters
     python -m continuum figures RESULT.h5 OUT_DIR
     python -m continuum against-base RESULT.h5 BASE_RESULT.h5 OUT.png
@@ -84,7 +86,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m continuum", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run a scene and write its HDF5 result and summary.json")
+    run = sub.add_parser("run", help="run a scene and write its HDF5 result, summary.json and "
+                                     "outlet.csv (beside the result)")
     run.add_argument("case")
     run.add_argument("--out", help="result file (default results/continuum/<scene>/<scene>.h5)")
     run.add_argument("--summary", help="summary file (default: summary.json beside the result)")

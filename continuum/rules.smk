@@ -1,5 +1,5 @@
 # Continuum stage: scene file (+ the material's coefficient file when the scene asks for it)
-# -> results/continuum/{scene}/{scene}.h5 + summary.json -> figures.
+# -> results/continuum/{scene}/{scene}.h5 + summary.json + outlet.csv -> figures.
 #
 # Every scene is validated when the workflow is parsed, so a bad scene stops the run before any
 # job starts and nothing is written under results/.
@@ -42,6 +42,7 @@ rule continuum_scene:
         h5="results/continuum/{scene}/{scene}.h5",
         xdmf="results/continuum/{scene}/{scene}.xdmf",
         summary="results/continuum/{scene}/summary.json",
+        outlet="results/continuum/{scene}/outlet.csv",
     params:
         case="cases/{scene}.yaml",
     log:

@@ -23,6 +23,7 @@ from continuum.momentum_closure import build_momentum_grid, simulate_momentum
 from continuum.momentum_discharge import discharge_end, flow_diagnostics
 from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
                               segregation_index, weight_fractions)
+from continuum.outlet_table import model_outlet, write_outlet_csv
 from continuum.output import write_result, write_summary
 from continuum.stagnant import StagnantZoneModel, retained_material_expected
 
@@ -190,10 +191,29 @@ def flow_results(case, edges, bulk_volume, model):
     }
 
 
+def scene_end_time(case, model):
+    """The end of a scene's run, s: time.end_time_s, or 1.05 x the stagnant-zone model's end."""
+    return case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
+
+
+def bulk_density(case):
+    """Mass per volume of the fill's packed material, kg/m^3: what the outlet masses count."""
+    return case.params["mixture"]["solid_density_kg_m3"] * case.fill_solids_fraction
+
+
+def scene_outlet(case, model, groups):
+    """(edges s, mass kg (n, k)) of the outlet stream: the transport's record (/outlet) or,
+    for a scene that runs none, the stagnant-zone model's (Q until its end)."""
+    if "outlet" in groups:
+        return groups["outlet"]["sample_edges"][0], groups["outlet"]["mass"][0]
+    return model_outlet(case.flow_rate, bulk_density(case), model.discharge_end_time,
+                        scene_end_time(case, model), case.params["report"]["n_times"] - 1)
+
+
 def discharge_results(case, grid, model, coefficients, snapshot_times, progress=None):
     """Run the flow closure with the species transport and sample the outlet.
     Returns (groups, summary)."""
-    end_time = case.params["time"]["end_time_s"] or 1.05 * model.discharge_end_time
+    end_time = scene_end_time(case, model)
     closure = case.params["physics"]["flow_closure"]
     if closure == "momentum":
         sampler = FlowSampler(np.linspace(0.0, end_time, case.params["report"]["n_times"]),
@@ -203,7 +223,7 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
     else:
         run = simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times,
                                  progress)
-    rho = case.params["mixture"]["solid_density_kg_m3"] * case.fill_solids_fraction
+    rho = bulk_density(case)
     edges, mass, rate = sample_outlet(run.times, run.outlet_volume, end_time,
                                       case.params["report"]["n_times"] - 1, rho)
     centres = 0.5 * (edges[1:] + edges[:-1])
@@ -301,6 +321,8 @@ def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_
     groups["timing"] = {"timing_json": json.dumps(timing)}
     write_result(out_h5, case, groups)
     write_xdmf(out_h5)
+    write_outlet_csv(Path(out_h5).with_name("outlet.csv"), *scene_outlet(case, model, groups),
+                     case.species)
     summary_json = summary_json or Path(out_h5).with_name("summary.json")
     write_summary(summary_json, summary)
     return {**summary, **timing}

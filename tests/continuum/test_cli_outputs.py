@@ -26,6 +26,21 @@ def test_run_writes_complete_self_describing_results(tmp_path):
     assert summary["species_conservation_max_relative_error"] < 1e-10
     assert (tmp_path / "flat_binary_6_2.xdmf").exists()
     assert not list(tmp_path.glob("*.partial"))
+    table = np.genfromtxt(tmp_path / "outlet.csv", delimiter=",", names=True)
+    assert table.dtype.names == ("t_start_s", "t_end_s", "discharged_mass_kg", "mass_flow_kg_s",
+                                 "mass_flow_coarse_kg_s", "mass_flow_fine_kg_s",
+                                 "weight_fraction_coarse", "weight_fraction_fine")
+    with h5py.File(out) as f:
+        # the table is the HDF5 outlet record: the same intervals, flows and fractions
+        assert np.allclose(table["t_end_s"], f["outlet/sample_edges"][1:], rtol=1e-8)
+        assert np.allclose(table["mass_flow_coarse_kg_s"], f["outlet/mass_flow"][:, 0], rtol=1e-8)
+        w = f["outlet/weight_fraction"][:, 1]
+        assert np.array_equal(np.isnan(table["weight_fraction_fine"]), np.isnan(w))
+        assert np.allclose(table["weight_fraction_fine"], w, rtol=1e-8, equal_nan=True)
+    # its running total is what the summary says left the hopper
+    assert table["discharged_mass_kg"][-1] == pytest.approx(summary["discharged_mass_kg"], rel=1e-8)
+    assert np.allclose(np.cumsum(table["mass_flow_kg_s"] * (table["t_end_s"] - table["t_start_s"])),
+                       table["discharged_mass_kg"], rtol=1e-7)
     with h5py.File(out) as f:
         params = yaml.safe_load(f["case"].attrs["parameters_yaml"])
         assert params["name"] == "flat_binary_6_2" and params["mesh"]["n_r"] == 14
