@@ -8,7 +8,10 @@ the tables the other benchmarks wrote (issue #7 item 1).
   the mesh error at its cost;
 - momentum closure (`flow_ladder.csv`, dashed lines, labels "M kx setting"): meshes and step settings (paper
   mode, the 1e-3 s cap, Courant-limited at 0.5 and 0.25), error against the scene's finest
-  momentum run (which itself has no error and is left out).
+  momentum run (which itself has no error and is left out), over the intervals before both
+  runs' end of discharge: the momentum flow ends in a trickle whose few crumbs' weight
+  fractions would otherwise dominate the norm (6.2: 4x against 8x 4.7e-2 over the whole
+  window, 1.7e-2 over the discharge).
 Writes results/benchmarks/error_vs_time.png.
 
     .venv/bin/python benchmarks/error_vs_time.py
@@ -61,10 +64,10 @@ def main():
                         float(r["outlet_l2_error_vs_finer_mesh"])), textcoords="offset points",
                         xytext=(4, -10), fontsize=7, color=colour)
         momentum = [r for r in read("flow_ladder.csv")
-                    if r["scene"] == MOMENTUM_SCENE[scene] and r["outlet_l2_vs_finest"]]
+                    if r["scene"] == MOMENTUM_SCENE[scene] and r["outlet_l2_vs_finest_discharging"]]
         for setting, marker in MOMENTUM_MARKERS.items():
             pts = sorted((int(r["refinement"]), float(r["wall_time_s"]),
-                          float(r["outlet_l2_vs_finest"])) for r in momentum
+                          float(r["outlet_l2_vs_finest_discharging"])) for r in momentum
                          if r["setting"] == setting)
             if not pts:
                 continue
