@@ -10,8 +10,8 @@ intervals as the HDF5 group /outlet):
     weight_fraction_<species>   the species' share of the interval's mass, 1; empty where
                                 nothing leaves in the interval
 
-Masses are bulk masses of the fill's packing (solids density x fill solids fraction x volume),
-as in the HDF5 file. A single-size scene with the kinematic closure runs no transport: its
+Masses are the material's (solids density x the fill's solids fraction x the bulk volume
+that leaves), as in the HDF5 file. A single-size scene with the kinematic closure runs no transport: its
 outlet stream is the stagnant-zone model's, Q until the model's end of discharge and nothing
 after (`model_outlet`). The file is written under a temporary name and renamed when complete.
 """
