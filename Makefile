@@ -1,14 +1,15 @@
 # The two set-up commands of the README:
 #   make all    install what is missing, then run the whole pipeline (snakemake target `all`)
 #   make test   install what is missing, then run the test suite
-# Both are idempotent: the Python environment is rebuilt only when requirements.lock or
-# pyproject.toml change, and LIGGGHTS is installed from Debian only when `liggghts` is absent.
+# Both are idempotent: the Python environment is rebuilt only when requirements.lock,
+# requirements-test.lock or pyproject.toml change, and LIGGGHTS is installed from Debian only when `liggghts` is absent.
 
 VENV   := .venv
 BIN    := $(VENV)/bin
 # stage commands find the venv's python first
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 STAMP  := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
 CORES  ?= $(shell nproc)
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 PYTHON ?= python3
@@ -18,7 +19,7 @@ PYTHON ?= python3
 all: install
 	$(BIN)/snakemake --profile profiles/local --cores $(CORES) all
 
-test: install
+test: install $(TEST_STAMP)
 	$(BIN)/pytest -m "not slow"
 
 continuum: install
@@ -31,6 +32,11 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements.lock
 	# the stages are importable from the checkout (no build step): a .pth file points at it
 	$(BIN)/python -c 'import os, site; open(os.path.join(site.getsitepackages()[0], "coreflow.pth"), "w").write(os.getcwd() + "\n")'
+	touch $@
+
+# the test runner and the tests' independent oracles (pyproject's `test` extra)
+$(TEST_STAMP): requirements-test.lock $(STAMP)
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements-test.lock
 	touch $@
 
 liggghts:

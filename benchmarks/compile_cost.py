@@ -1,7 +1,7 @@
 """Benchmark: first-run cost of the numba kernels (compilation) against a cached run, scene 6.2,
 both flow closures.
 
-Every kernel is `@njit(cache=True)`: the first run on a machine compiles them and writes the
+Every kernel is `@njit`: the first run on a machine compiles them and writes the
 cache; later runs load it. Each measurement is a fresh Python process running the full discharge
 with segregation of scene 6.2 on the paper mesh (`CHILD` below), with the kinematic closure
 (`cases/flat_binary_6_2.yaml`) and with the momentum closure (`cases/flat_binary_6_2_momentum.yaml`
@@ -36,17 +36,17 @@ CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 sys.path.insert(0, sys.argv[1])
-from continuum.case import load_case
-from continuum.coefficients_source import scene_coefficients
+from continuum.io.case import load_case
+from continuum.species.coefficients import scene_coefficients
 from continuum.run import build_model
 if sys.argv[2] == "momentum":
-    from continuum.momentum_closure import build_momentum_grid, simulate_momentum as simulate
+    from continuum.momentum.closure import build_momentum_grid, simulate_momentum as simulate
     t_import = time.perf_counter() - t0
     case = load_case(sys.argv[1] + "/cases/flat_binary_6_2_momentum.yaml", {"time.max_step_s": 1})
     grid = build_momentum_grid(case)
 else:
-    from continuum.discharge import simulate_kinematic as simulate
-    from continuum.grid import build_grid
+    from continuum.kinematic.discharge import simulate_kinematic as simulate
+    from continuum.hopper.grid import build_grid
     t_import = time.perf_counter() - t0
     case = load_case(sys.argv[1] + "/cases/flat_binary_6_2.yaml")
     grid = build_grid(case.hopper, case.surface, *case.mesh_shape)

@@ -30,8 +30,8 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from benchmarks.environment import write_table  # noqa: E402
+from common.versioning import code_version  # noqa: E402
 from dem import RunCheckError, run_cell  # noqa: E402
-from dem.driver import _code_version  # noqa: E402
 
 MATERIALS = ["polypropylene", "lytag_binary", "lytag_ternary", "glass_beads"]
 OUT = REPO / "results" / "benchmarks" / "dem.csv"
@@ -63,7 +63,7 @@ def main(argv=None):
     parser.add_argument("--out", default=str(OUT))
     args = parser.parse_args(argv)
     env = {"python": platform.python_version(), "numpy": np.__version__, "mpi": _mpi_version(),
-           "cpu": _cpu_model(), "logical_cores": os.cpu_count(), "code_version": _code_version()}
+           "cpu": _cpu_model(), "logical_cores": os.cpu_count(), "code_version": code_version()}
     rows = []
     with tempfile.TemporaryDirectory(prefix="dem_benchmark.") as scratch:
         for material in args.materials:
@@ -80,7 +80,9 @@ def main(argv=None):
                                  "check": "failed: " + " / ".join(str(err).splitlines()[1:]).strip()})
                     continue
                 total = time.perf_counter() - t0
-                from dem.trajectory import read_trajectory  # version string lives in the file
+                from dem.trajectory import (
+                    read_trajectory,  # version string lives in the file
+                )
                 liggghts_version = read_trajectory(Path(scratch) / f"{material}_{n_procs}.h5",
                                                    frames=slice(0, 1)).parameters["liggghts_version"]
                 (Path(scratch) / f"{material}_{n_procs}.h5").unlink()

@@ -6,6 +6,8 @@ import platform
 import numba
 import numpy as np
 
+from common.atomic import write_text  # noqa: F401  (the benchmarks' writer: one atomic writer)
+
 
 def environment():
     cpu = platform.processor() or "unknown"
@@ -35,12 +37,3 @@ def write_table(path, rows, restval=None):
     write_text(path, buf.getvalue())
 
 
-def write_text(path, text):
-    """Write a text result file atomically (a temporary name, then a rename)."""
-    from pathlib import Path
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        f.write(text)
-    tmp.replace(path)

@@ -2,7 +2,7 @@
 
 Each scene runs as `python -m continuum run` runs it (cases/*.yaml with physics.flow_closure =
 momentum, mesh.headroom_cells = 4, mesh.refinement = k; the paper's segregation coefficients for
-the mixtures) through `momentum_closure.simulate_momentum`, for a fixed stretch of discharge
+the mixtures) through `momentum.closure.simulate_momentum`, for a fixed stretch of discharge
 (`--seconds` of simulated time from t = 0, with transport, segregation and compaction), after a
 warm-up run that compiles the numba kernels; the median over `--repeats` is written with the
 per-step cost and the projected wall time of the full discharge (steps = model discharge end /
@@ -30,10 +30,10 @@ import numba  # noqa: E402
 import scipy  # noqa: E402
 
 from benchmarks.environment import write_table  # noqa: E402
-from continuum.case import load_case  # noqa: E402
-from continuum.coefficients_source import scene_coefficients  # noqa: E402
-from continuum.momentum_closure import build_momentum_grid, simulate_momentum  # noqa: E402
+from continuum.io.case import load_case  # noqa: E402
+from continuum.momentum.closure import build_momentum_grid, simulate_momentum  # noqa: E402
 from continuum.run import build_model  # noqa: E402
+from continuum.species.coefficients import scene_coefficients  # noqa: E402
 
 SCENES = {"6.1": "consistency_6_1", "6.2": "flat_binary_6_2", "6.3": "conical_ternary_6_3"}
 PAPER_MODE = {"time.max_step_s": 1e-3, "momentum.viscosity_interval": 1}

@@ -12,14 +12,14 @@ path `python -m continuum run` takes), with segregation for the mixtures, at mes
 - courant: time.max_step_s = 1 (the scene asks for the Courant-limited step), Courant number 0.5;
 - cfl 0.25: the same with momentum.cfl = 0.25;
 - fast: the velocity field updated at Courant number 1 (momentum.cfl = 1), the transport in two
-  sub-steps at 1/2 each (`momentum_closure`, "Time step").
+  sub-steps at 1/2 each (`momentum.closure`, "Time step").
 Per point: wall time (grid, model and the run; median of 3 where the first run took < 20 s,
 else that single run: column wall_time_stat), steps, median step, factorisations;
 - discharge end: the first time after which the bulk-material outflow stays below Q / 2
-  (`momentum_discharge.discharge_end`, as `flow_scene_6_1`), on 400 equal intervals of the run,
+  (`momentum.discharge.discharge_end`, as `flow_scene_6_1`), on 400 equal intervals of the run,
   against the paper's end (6.1: 250 s; 6.2: 57.3 s, the middle of the 54.6-60 s it gives; 6.3:
   360 s) and the stagnant-zone model's own end;
-- flowing-zone width (`momentum_discharge.flow_diagnostics`, speed above 1e-3 of the outlet
+- flowing-zone width (`momentum.discharge.flow_diagnostics`, speed above 1e-3 of the outlet
   speed, sampled 400 times) against the stagnant-zone model's width at the same level: 6.1 at
   0.47 m for t <= 160 s (the paper's comparison); 6.2 at half the fill height (0.385 m) and 6.3 at
   the middle of its cylinder (1.025 m; half its fill height is the cylinder-cone junction), both
@@ -46,10 +46,8 @@ and its summary flow_ladder.md (tables regenerated; the notes at its end are kep
 
 import argparse
 import csv
-import hashlib
 import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -62,11 +60,13 @@ sys.path.insert(0, str(ROOT))
 from benchmarks.environment import environment, write_table, write_text  # noqa: E402
 from benchmarks.flow_benchmark import PAPER_MODE, scene_case  # noqa: E402
 from benchmarks.time_step import l2  # noqa: E402
-from continuum.coefficients_source import scene_coefficients  # noqa: E402
-from continuum.momentum_closure import build_momentum_grid, simulate_momentum  # noqa: E402
-from continuum.momentum_discharge import discharge_end, flow_diagnostics  # noqa: E402
-from continuum.outlet import sample_outlet, weight_fractions  # noqa: E402
+from common import versioning  # noqa: E402
+from common.jit import source_hash  # noqa: E402
+from continuum.io.outlet import sample_outlet, weight_fractions  # noqa: E402
+from continuum.momentum.closure import build_momentum_grid, simulate_momentum  # noqa: E402
+from continuum.momentum.discharge import discharge_end, flow_diagnostics  # noqa: E402
 from continuum.run import build_model  # noqa: E402
+from continuum.species.coefficients import scene_coefficients  # noqa: E402
 
 OUT = ROOT / "results" / "benchmarks" / "flow_ladder.csv"
 RAW = ROOT / "results" / "benchmarks" / "raw" / "flow_ladder"
@@ -90,16 +90,10 @@ PLAN = ["6.2:1:courant", "6.2:1:cfl 0.25", "6.2:1:default", "6.2:1:paper",
 
 
 def code_version():
-    """(commit, with '+dirty' when tracked files differ; sha1 of the continuum/ sources)."""
-    def git(*args):
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout
-    commit = git("rev-parse", "--short", "HEAD").strip()
-    if git("status", "--porcelain", "--untracked-files=no").strip():
-        commit += "+dirty"
-    h = hashlib.sha1()
-    for p in sorted((ROOT / "continuum").glob("*.py")):
-        h.update(p.read_bytes())
-    return commit, h.hexdigest()[:12]
+    """(short commit, with '-dirty' when tracked files differ; hash of the continuum/ sources)."""
+    version = versioning.code_version()
+    return version[:12] + ("-dirty" if version.endswith("-dirty") else ""), \
+        source_hash(packages=("continuum",))
 
 
 def run_point(scene, refine, setting):

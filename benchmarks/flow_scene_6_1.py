@@ -2,7 +2,7 @@
 
 Runs the scene as `python -m continuum run` does: cases/consistency_6_1.yaml with
 physics.flow_closure = momentum and mesh.headroom_cells = 4 (the paper's 14 x 40 mesh plus four
-air rows), through `momentum_closure.simulate_momentum`, with `momentum_discharge.flow_diagnostics`
+air rows), through `momentum.closure.simulate_momentum`, with `momentum.discharge.flow_diagnostics`
 sampled every `--sample-every` steps. Writes the time series and the issue-3 numbers to
 results/benchmarks/flow_scene_6_1[_xk][tag].{csv,json}:
 
@@ -18,7 +18,7 @@ width at 0.47 m within 8% of the stagnant-zone model for t <= 160 s (the speed t
 of the outlet speed on the rows' speeds interpolated to 0.47 m; also recorded: at 1e-2, with
 each row's width interpolated instead ("width_rows"), the outer face of the last ring above the
 threshold ("width_faces", the finite-volume reading), and the widths of the flowing mask and of
-the flowing fraction, `momentum_discharge.flow_diagnostics`), stagnant speed below 1e-3
+the flowing fraction, `momentum.discharge.flow_diagnostics`), stagnant speed below 1e-3
 of the outlet speed once the channel is open, discharge end within 8% of 250 s, volume balance
 1e-10. The end of discharge is the first time after which the material rate stays below Q / 2.
 """
@@ -37,13 +37,16 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.environment import write_text  # noqa: E402
-from continuum.case import load_case  # noqa: E402
-from continuum.momentum_closure import (build_momentum_grid, build_momentum_solver,  # noqa: E402
-                                        simulate_momentum)
-from continuum.momentum_discharge import discharge_end, flow_diagnostics  # noqa: E402
-from continuum.output import finite_or_null  # noqa: E402
+from continuum.io.case import load_case  # noqa: E402
+from continuum.io.results import finite_or_null  # noqa: E402
+from continuum.momentum.closure import (  # noqa: E402
+    build_momentum_grid,
+    build_momentum_solver,
+    simulate_momentum,
+)
+from continuum.momentum.discharge import discharge_end, flow_diagnostics  # noqa: E402
+from continuum.momentum.viscosity import critical_time_field  # noqa: E402
 from continuum.run import build_model  # noqa: E402
-from continuum.viscosity import critical_time_field  # noqa: E402
 
 CASE = ROOT / "cases" / "consistency_6_1.yaml"
 WIDTH_HEIGHT = 0.47          # m, the paper's level
@@ -151,8 +154,8 @@ def run_scene_6_1(case, t_end=None, sample_every=250, progress=True, outlet_cont
         "stagnant_speed_ratio_outside_band_max_after":
             float(cols["stagnant_ratio_outside_band"][after].max()),
         "stagnant_speed_ratio_max_before": float(cols["stagnant_ratio"][~after].max()),
-        "critical_time_subsamples": (None if isinstance(solver._tc, np.ndarray)
-                                     else int(round(solver._tc.times.shape[2] ** 0.5))),
+        "critical_time_subsamples": (None if isinstance(solver.critical_time_sampler, np.ndarray)
+                                     else int(round(solver.critical_time_sampler.times.shape[2] ** 0.5))),
         "width_threshold_1e-3_rel_error_max_t_le_160": w3[0],
         "width_threshold_1e-3_rel_error_mean_t_le_160": w3[1],
         "width_threshold_1e-3_rel_error_max_at_s": w3[2],

@@ -25,9 +25,9 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.environment import environment, write_table  # noqa: E402
 from benchmarks.flow_benchmark import scene_case  # noqa: E402
-from continuum.coefficients_source import scene_coefficients  # noqa: E402
-from continuum.momentum_closure import build_momentum_grid, simulate_momentum  # noqa: E402
+from continuum.momentum.closure import build_momentum_grid, simulate_momentum  # noqa: E402
 from continuum.run import build_model  # noqa: E402
+from continuum.species.coefficients import scene_coefficients  # noqa: E402
 
 OUT = ROOT / "results" / "benchmarks" / "flow_targets.csv"
 TARGET_S = {"6.2": 2.0, "6.3": 10.0}

@@ -29,21 +29,31 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
-from continuum.advection import outflow_rate
-from continuum.case import load_case
-from continuum.coefficients_source import scene_coefficients
-from continuum.discharge import kinematic_step_fields, simulate_kinematic
-from continuum.discharge_kernel import crater_apex, kinematic_state
-from continuum.grid import build_grid
-from continuum.kinematic import (build_material_tables, channel_fluxes, face_critical_times,
-                                 face_openings, material_at, virtual_sink_depth)
-from continuum.outlet import sample_outlet, weight_fractions
-from continuum.run import build_model
-from continuum.segregation import segregation_fluxes, segregation_fluxes_into, strain_rate
-from continuum.transport import compositions_into, species_step_into
 from benchmarks.environment import environment, write_table
+from common.jit import njit
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.io.outlet import sample_outlet, weight_fractions
+from continuum.kinematic.discharge import kinematic_step_fields, simulate_kinematic
+from continuum.kinematic.kernel import crater_apex, kinematic_state
+from continuum.kinematic.velocity import (
+    build_material_tables,
+    channel_fluxes,
+    face_critical_times,
+    face_openings,
+    material_at,
+    virtual_sink_depth,
+)
+from continuum.run import build_model
+from continuum.species.advection import outflow_rate
+from continuum.species.coefficients import scene_coefficients
+from continuum.species.segregation import (
+    segregation_fluxes,
+    segregation_fluxes_into,
+    strain_rate,
+)
+from continuum.species.transport import compositions_into, species_step_into
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "results" / "benchmarks" / "segregation_mesh.csv"

@@ -75,7 +75,7 @@ def row(scene, sweep, setting, summary, w, w_ref):
 
 
 def coefficient_sweep(scene, workdir):
-    from continuum.case import load_case
+    from continuum.io.case import load_case
     physics = load_case(REPO / "cases" / f"{scene}.yaml").params["physics"]
     base = {key: np.asarray(physics[key]) for key in
             ("diffusion_m2_s", "shear_segregation_m2_s", "percolation_m2_s")}

@@ -38,12 +38,16 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from continuum.case import CaseError, load_case  # noqa: E402
-from continuum.coefficients_source import scene_coefficients  # noqa: E402
-from continuum.discharge import SolverError, simulate_kinematic  # noqa: E402
-from continuum.momentum_closure import simulate_momentum  # noqa: E402
-from continuum.run import build_model, scene_grid  # noqa: E402
 from benchmarks.environment import environment, write_table, write_text
+from continuum.errors import (
+    CaseError,  # noqa: E402
+    SolverError,
+)
+from continuum.io.case import load_case  # noqa: E402
+from continuum.kinematic.discharge import simulate_kinematic  # noqa: E402
+from continuum.momentum.closure import simulate_momentum  # noqa: E402
+from continuum.run import build_model, scene_grid  # noqa: E402
+from continuum.species.coefficients import scene_coefficients  # noqa: E402
 
 OUT_CSV = REPO / "results" / "benchmarks" / "stress.csv"
 OUT_MD = REPO / "results" / "benchmarks" / "stress.md"

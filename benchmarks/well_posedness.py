@@ -33,10 +33,10 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.environment import environment, write_table  # noqa: E402
 from benchmarks.flow_ladder import SETTINGS, scene_case  # noqa: E402
-from continuum.coefficients_source import scene_coefficients  # noqa: E402
-from continuum.momentum_closure import build_momentum_grid, simulate_momentum  # noqa: E402
-from continuum.outlet import sample_outlet, weight_fractions  # noqa: E402
+from continuum.io.outlet import sample_outlet, weight_fractions  # noqa: E402
+from continuum.momentum.closure import build_momentum_grid, simulate_momentum  # noqa: E402
 from continuum.run import build_model  # noqa: E402
+from continuum.species.coefficients import scene_coefficients  # noqa: E402
 
 OUT = ROOT / "results" / "benchmarks" / "well_posedness.csv"
 END_S, INTERVALS = 12.0, 48

@@ -18,30 +18,21 @@ import time
 from pathlib import Path
 
 from coefficients import analysis, run
+from common.progress import ProgressBar
 from dem.trajectory import read_trajectory, trajectory_frames
 
 
 class StageBar:
-    """Progress through named stages on stderr, in the style of the continuum's time-loop bar: a
-    bar on a terminal (redrawn at the start of each stage), a line per stage in a log."""
+    """Progress through named stages on stderr (`common.progress`): redrawn at the start of each
+    stage on a terminal, a line per stage in a log."""
 
     def __init__(self, label, width=40, stream=None):
-        self.label, self.width = label, width
-        self.stream = stream or sys.stderr
-        self.tty = self.stream.isatty()
+        self.bar = ProgressBar(label, width, stream, log_step=0)
 
     def __call__(self, done, total, stage):
         frac = min(done / total, 1.0) if total else 0.0
         count = f"{min(done + 1, total)}/{total}" if done < total else f"{total}/{total}"
-        if self.tty:
-            n = int(frac * self.width)
-            self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {100 * frac:5.1f}%  "
-                              f"{count}  {stage:<40.40s}")
-            if done >= total:
-                self.stream.write("\n")
-        else:
-            self.stream.write(f"{self.label}: {100 * frac:5.1f}%  [{count}] {stage}\n")
-        self.stream.flush()
+        self.bar(frac, f"{count}  {stage:<40.40s}", f"[{count}] {stage}")
 
 
 class StageCounter:

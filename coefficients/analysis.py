@@ -17,10 +17,20 @@ import numpy as np
 
 from coefficients import profile
 from coefficients.block_statistics import species_blocks
-from coefficients.greenkubo import MIN_BLOCKS, block_mean_and_error, block_slices, green_kubo
 from coefficients.drift import core_composition, difference_from_mixture, relative_drift
-from coefficients.estimators import (STANDARD_GRAVITY_M_S2, Estimate, SpeciesCoefficients,
-                                     estimate_from_blocks, segregation_and_percolation)
+from coefficients.estimators import (
+    STANDARD_GRAVITY_M_S2,
+    Estimate,
+    SpeciesCoefficients,
+    estimate_from_blocks,
+    segregation_and_percolation,
+)
+from coefficients.greenkubo import (
+    MIN_BLOCKS,
+    block_mean_and_error,
+    block_slices,
+    green_kubo,
+)
 
 N_BLOCKS = 8
 

@@ -27,7 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coefficients.correlation import correlation_matrix, cross_correlation, mean_squared_displacement
+from coefficients.correlation import (
+    correlation_matrix,
+    cross_correlation,
+    mean_squared_displacement,
+)
 from coefficients.greenkubo import block_slices
 
 

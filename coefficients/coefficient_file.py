@@ -32,14 +32,14 @@ sees a half-written file.
 
 import hashlib
 import json
-import os
-import subprocess
 
 import numpy as np
 
 from coefficients import greenkubo
 from coefficients.drift import agreement
 from coefficients.estimators import Estimate
+from common.atomic import write_text
+from common.versioning import code_version
 
 UNITS = {
     "diameter_m": "m", "*_m2_s": "m2 s-1", "*_scaled": "1 (value / (shear_rate_s * diameter_m^2))",
@@ -62,15 +62,6 @@ def sha256_of(path):
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
-
-
-def code_version():
-    here = os.path.dirname(os.path.abspath(__file__))
-    try:
-        return subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def species_entry(name, sc, diameter, shear_rate, d_bar=None):
@@ -194,11 +185,5 @@ def _float(x):
 
 
 def write_atomic(path, document):
-    """Write JSON to `path` via a temporary file in the same directory and os.replace."""
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    tmp = os.path.join(directory, f".{os.path.basename(path)}.partial")
-    with open(tmp, "w") as f:
-        json.dump(document, f, indent=1, allow_nan=False)
-        f.write("\n")
-    os.replace(tmp, path)
+    """Write JSON to `path` atomically (`common.atomic`)."""
+    write_text(path, json.dumps(document, indent=1, allow_nan=False) + "\n")

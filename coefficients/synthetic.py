@@ -21,12 +21,12 @@ Same seed, same trajectory.
 """
 
 import numpy as np
-from numba import njit
 
+from common.jit import njit
 from dem.trajectory import Trajectory
 
 
-@njit(cache=True)
+@njit
 def _integrate(u0, noise, a, b, drift, z0, x0, y0, dt, gamma0, k, z_c):
     """OU recursion and trapezoid positions; loops over frames and particles in compiled code."""
     n_frames, n, _ = noise.shape

@@ -21,35 +21,27 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import yaml  # noqa: E402
 
-from continuum.case import CaseError, load_case  # noqa: E402
+from common import yaml12  # noqa: E402
+from common.progress import ProgressBar  # noqa: E402
+from continuum.errors import CaseError  # noqa: E402
+from continuum.io.case import load_case  # noqa: E402
 
 
 def _overrides(pairs):
+    """--set KEY=VALUE pairs as {KEY: value}, the value read as YAML (1.2 numbers)."""
     out = {}
     for pair in pairs or []:
-        key, _, value = pair.partition("=")
-        out[key] = yaml.safe_load(value)
+        key, eq, value = pair.partition("=")
+        if not eq or not key.strip():
+            raise CaseError(f"--set {pair!r}: expected KEY=VALUE, e.g. --set discharge.flow_rate_m3_s=3e-3")
+        out[key.strip()] = yaml12.scalar(value)
     return out
 
 
-class ProgressBar:
-    """Progress of the time loop on stderr: a bar on a terminal, a line every 10% in a log."""
-
-    def __init__(self, label, width=40):
-        self.label, self.width, self.last = label, width, -1
-        self.tty = sys.stderr.isatty()
-
-    def __call__(self, t, end):
-        frac = min(t / end, 1.0)
-        if self.tty:
-            n = int(frac * self.width)
-            sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {100 * frac:5.1f}%  t = {t:8.2f} s")
-            if frac >= 1.0:
-                sys.stderr.write("\n")
-        elif int(10 * frac) > self.last:
-            self.last = int(10 * frac)
-            sys.stderr.write(f"{self.label}: {100 * frac:5.1f}%  t = {t:.2f} s\n")
-        sys.stderr.flush()
+def time_loop_progress(label):
+    """The time loop's `progress(t, end)` callback: a bar of t / end on stderr."""
+    bar = ProgressBar(label)
+    return lambda t, end: bar(t / end, f"t = {t:8.2f} s", f"t = {t:.2f} s")
 
 
 def flow_line(summary):
@@ -117,16 +109,16 @@ def main(argv=None):
             case = load_case(args.case, _overrides(args.set))   # fail fast, before any import cost
             out = args.out or f"results/continuum/{case.name}/{case.name}.h5"
             summary = run_scene(args.case, out, args.summary, _overrides(args.set),
-                                progress=None if args.quiet else ProgressBar(case.name))
+                                progress=None if args.quiet else time_loop_progress(case.name))
             print(closing_summary(summary, out))
             return 0
         if args.command == "figures":
-            from continuum.figures import plot_scene
+            from continuum.io.figures import plot_scene
             for path in plot_scene(args.result, args.out_dir):
                 print(path)
             return 0
         if args.command == "against-base":
-            from continuum.figures import plot_against_base
+            from continuum.io.figures import plot_against_base
             plot_against_base(args.result, args.base_result, args.png)
             print(args.png)
             return 0

@@ -4,8 +4,10 @@
 # Every scene is validated when the workflow is parsed, so a bad scene stops the run before any
 # job starts and nothing is written under results/.
 
-from continuum.case import CaseError as _CaseError, case_files as _case_files, load_case as _load_case
-from continuum.figures import FIGURES
+from continuum.errors import CaseError as _CaseError
+
+from continuum.io.case import case_files as _case_files, load_case as _load_case
+from continuum.io.figures import FIGURES
 
 SCENES = list(config["scenes"])
 

@@ -7,25 +7,29 @@ Order of work: the case is validated first (nothing is written if it fails); res
 atomically at the very end.
 """
 
+import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-import json
-
-from continuum.case import load_case
-from continuum.coefficients_source import scene_coefficients
-from continuum.discharge import simulate_kinematic
-from continuum.field_export import write_xdmf
-from continuum.grid import build_grid
-from continuum.momentum_closure import build_momentum_grid, simulate_momentum
-from continuum.momentum_discharge import discharge_end, flow_diagnostics
-from continuum.outlet import (crossing_times, quartile_compositions, sample_outlet,
-                              segregation_index, weight_fractions)
-from continuum.outlet_table import model_outlet, write_outlet_csv
-from continuum.output import write_result, write_summary
-from continuum.stagnant import StagnantZoneModel, retained_material_expected
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.io.field_export import write_xdmf
+from continuum.io.outlet import (
+    crossing_times,
+    quartile_compositions,
+    sample_outlet,
+    segregation_index,
+    weight_fractions,
+)
+from continuum.io.outlet_table import model_outlet, write_outlet_csv
+from continuum.io.results import write_result, write_summary
+from continuum.kinematic.discharge import simulate_kinematic
+from continuum.momentum.closure import build_momentum_grid, simulate_momentum
+from continuum.momentum.discharge import discharge_end, flow_diagnostics
+from continuum.species.coefficients import scene_coefficients
+from continuum.stagnant.model import StagnantZoneModel, retained_material_expected
 
 BOUNDARY_HEIGHTS = 401   # samples of z for each stagnant-boundary curve
 RETAINED_FLOOR = 1e-9    # retained below this share of the fill: no retained composition (null)
@@ -49,7 +53,7 @@ def width_height(case):
 class FlowSampler:
     """`simulate_momentum` monitor: the momentum flow's own flowing-zone width at `height` (m;
     where the speed falls below 1e-3 of the outlet speed, air over the crater inside,
-    `momentum_discharge.flow_diagnostics`) and the largest speed in stagnant material over the
+    `momentum.discharge.flow_diagnostics`) and the largest speed in stagnant material over the
     outlet speed, at the first step at or after each of `times` (s; one record per step)."""
 
     def __init__(self, times, height, packing):
@@ -175,7 +179,7 @@ def scene_grid(case):
 def flow_results(case, edges, bulk_volume, model):
     """What the momentum closure's own flow says, from the outlet's bulk-material volume per
     sample interval (m^3): when the outflow stops (it stays below Q/2 from then on; the end of
-    the first interval below, `momentum_discharge.discharge_end`; null if it has not stopped by the end of the run; the stagnant-zone model's
+    the first interval below, `momentum.discharge.discharge_end`; null if it has not stopped by the end of the run; the stagnant-zone model's
     `discharge_end_s` is the reference it is compared with) and until when it is pulled at Q
     (the start of the first interval off by more than 1%; the run's end if none is)."""
     rate = bulk_volume / np.diff(edges)

@@ -19,6 +19,7 @@ import threading
 import time
 from pathlib import Path
 
+from common.progress import ProgressBar
 from dem import LiggghtsError, MaterialError, RunCheckError, run_cell
 from dem.deck import CELL_KINDS, SIZES
 
@@ -76,13 +77,11 @@ class LogFollower:
 
 
 class StepBar:
-    """Progress of a LIGGGHTS run on stderr, in the style of the continuum's time-loop bar: a bar
-    on a terminal, a line every 10% in a log. `phases`: [(name, n_steps)] in run order."""
+    """Progress of a LIGGGHTS run on stderr (`common.progress`): steps done of the run's total,
+    and the phase they are in. `phases`: [(name, n_steps)] in run order."""
 
     def __init__(self, label, phases, width=40, stream=None):
-        self.label, self.width, self.last = label, width, -1
-        self.stream = stream or sys.stderr
-        self.tty = self.stream.isatty()
+        self.bar = ProgressBar(label, width, stream)
         self.bounds, total = [], 0
         for name, n in phases:
             total += n
@@ -94,16 +93,7 @@ class StepBar:
 
     def __call__(self, step):
         frac = min(step / self.total, 1.0) if self.total else 0.0
-        text = f"{100 * frac:5.1f}%  step {step:>{len(str(self.total))}d} / {self.total}  {self.phase(step)}"
-        if self.tty:
-            n = int(frac * self.width)
-            self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {text}")
-            if frac >= 1.0:
-                self.stream.write("\n")
-        elif int(10 * frac) > self.last:
-            self.last = int(10 * frac)
-            self.stream.write(f"{self.label}: {text}\n")
-        self.stream.flush()
+        self.bar(frac, f"step {step:>{len(str(self.total))}d} / {self.total}  {self.phase(step)}")
 
 
 class LogWatcher:
@@ -122,9 +112,8 @@ class LogWatcher:
                 self.bar(self.parser.step)
             if self.parser.runs_done >= self.n_runs and not self.finished.is_set():
                 self.finished.set()
-                self.bar.stream.write(f"{self.bar.label}: LIGGGHTS finished; reading the dump, checking "
-                                      "the run, writing the trajectory\n")
-                self.bar.stream.flush()
+                self.bar.bar.note("LIGGGHTS finished; reading the dump, checking the run, "
+                                  "writing the trajectory")
 
     def _loop(self):
         while not self.stop_event.wait(self.interval):

@@ -19,14 +19,15 @@ Times start at the first sampled frame.
 """
 
 import shutil
-import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from dem import analysis, cell as cellmod, deck, dump_reader, liggghts
+from common.versioning import code_version
+from dem import analysis, deck, dump_reader, liggghts
+from dem import cell as cellmod
 from dem.material_file import load_material
 from dem.trajectory import Trajectory, write_trajectory
 
@@ -34,15 +35,6 @@ DECK_NAME = "in.shear_cell"
 DATA_NAME = "cell.data"
 DUMP_NAME = "traj.dump"
 WALL_NAME = "walls.txt"
-
-
-def _code_version():
-    root = Path(__file__).resolve().parent.parent
-    try:
-        return subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"], capture_output=True,
-                              text=True, timeout=10).stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def _liggghts_version(screen_text):
@@ -165,7 +157,7 @@ def _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw
         "sampled_strain": m["shear_rate_s"] * steps["n_sample"] * dt,
         "n_procs": n_procs, "liggghts_wall_time_s": wall_time,
         "particle_steps_per_s": n_atoms * n_steps / wall_time,
-        "liggghts_version": _liggghts_version(screen_text), "code_version": _code_version(),
+        "liggghts_version": _liggghts_version(screen_text), "code_version": code_version(),
         "units": "SI: m, s, kg, Pa; keys carry their unit",
     }
     traj = Trajectory(time=(raw["steps"] - raw["steps"][0]) * dt, step=raw["steps"], position=position,

@@ -20,6 +20,8 @@ import math
 
 import yaml
 
+from common import yaml12
+
 REQUIRED = object()
 
 
@@ -133,7 +135,7 @@ def load_material(path):
     with open(path, encoding="utf-8") as f:
         text = f.read()
     try:
-        data = yaml.safe_load(text)
+        data = yaml12.load(text)
     except yaml.YAMLError as err:
         raise MaterialError(f"{path}: not valid YAML: {err}") from err
     try:

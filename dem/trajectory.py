@@ -40,6 +40,9 @@ from dataclasses import dataclass, field
 import h5py
 import numpy as np
 
+from common.atomic import atomic_path
+from common.versioning import code_version
+
 
 @dataclass
 class Trajectory:
@@ -66,14 +69,13 @@ class Trajectory:
 def write_trajectory(path, traj, creator="coreflow-segregation dem"):
     """Write `traj` to `path` (H5MD layout). Writes to a temporary name and renames at the end,
     so an interrupted write never leaves a file that looks complete."""
-    import os
-
-    tmp = f"{path}.partial"
-    with h5py.File(tmp, "w") as f:
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         h5 = f.create_group("h5md")
         h5.attrs["version"] = np.array([1, 1], dtype=np.int32)
         h5.create_group("author").attrs["name"] = "coreflow-segregation"
-        h5.create_group("creator").attrs["name"] = creator
+        creator_group = h5.create_group("creator")     # H5MD 1.1: name and version of the program
+        creator_group.attrs["name"] = creator
+        creator_group.attrs["version"] = code_version()
         part = f.create_group("particles/all")
         box = part.create_group("box")
         box.attrs["dimension"] = 3
@@ -95,7 +97,6 @@ def write_trajectory(path, traj, creator="coreflow-segregation dem"):
             if isinstance(value, (list, tuple)) and value and isinstance(value[0], str):
                 value = np.array([v.encode() for v in value])
             params.attrs[key] = value
-    os.replace(tmp, path)
 
 
 def trajectory_frames(path):

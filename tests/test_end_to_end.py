@@ -29,8 +29,16 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.test_workflow import (CONFIG, REPO, SNAKEMAKE, copy_workflow, dry_run_jobs, expected_all_jobs,
-                                 job_keys, snakemake)
+from tests.test_workflow import (
+    CONFIG,
+    REPO,
+    SNAKEMAKE,
+    copy_workflow,
+    dry_run_jobs,
+    expected_all_jobs,
+    job_keys,
+    snakemake,
+)
 
 QUICK = yaml.safe_load((REPO / "config/quick.yaml").read_text())
 needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs the liggghts binary")

@@ -1,4 +1,4 @@
-"""ParaView output (continuum/field_export.py): the XDMF file beside a scene result, read back with
+"""ParaView output (continuum/io/field_export.py): the XDMF file beside a scene result, read back with
 VTK's XDMF reader (vtkXdmfReader, the reader ParaView uses for XDMF files), must give the mesh
 faces and, at every snapshot time, exactly the arrays stored in the HDF5 file.
 
@@ -16,7 +16,7 @@ from vtkmodules import vtkIOXdmf2 as vtk_xdmf
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonExecutionModel import vtkStreamingDemandDrivenPipeline
 
-from continuum.field_export import FieldExportError, write_xdmf
+from continuum.io.field_export import FieldExportError, write_xdmf
 from continuum.run import run_scene
 
 REPO = Path(__file__).resolve().parent.parent

@@ -4,9 +4,18 @@ import numpy as np
 import pytest
 import tidynamics
 
-from coefficients.correlation import (autocorrelation, correlation_matrix, cross_correlation,
-                                      mean_squared_displacement)
-from coefficients.greenkubo import block_mean_and_error, find_plateau, green_kubo, running_integral
+from coefficients.correlation import (
+    autocorrelation,
+    correlation_matrix,
+    cross_correlation,
+    mean_squared_displacement,
+)
+from coefficients.greenkubo import (
+    block_mean_and_error,
+    find_plateau,
+    green_kubo,
+    running_integral,
+)
 from coefficients.profile import fit_shear_rate, mean_log_shear_gradient
 
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from continuum.advection import advect_fraction, composition_faces, courant_step
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.species.advection import advect_fraction, composition_faces, courant_step
 
 
 def swirl_fluxes(grid, strength=1e-3):

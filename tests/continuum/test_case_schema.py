@@ -8,8 +8,9 @@ import sys
 import pytest
 import yaml
 
-from continuum.case import CaseError, case_files, load_case, validate_case
-from continuum.case_schema import REQUIRED, SCHEMA
+from continuum.errors import CaseError
+from continuum.io.case import case_files, load_case, validate_case
+from continuum.io.schema import REQUIRED, SCHEMA
 from tests.conftest import REPO, SCENES, scene_path
 
 

@@ -110,7 +110,7 @@ def test_flow_results_read_the_end_and_the_rate_off_the_outlet_series():
 
 
 def test_summary_writes_undefined_numbers_as_null(tmp_path):
-    from continuum.output import write_summary
+    from continuum.io.results import write_summary
     path = tmp_path / "summary.json"
     write_summary(path, {"a": float("nan"), "b": [1.0, float("inf")], "c": {"d": np.float64("nan")}})
     assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None], "c": {"d": None}}

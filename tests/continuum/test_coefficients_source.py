@@ -5,8 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from continuum.case import CaseError, load_case
-from continuum.coefficients_source import scene_coefficients
+from continuum.errors import CaseError
+from continuum.io.case import load_case
+from continuum.species.coefficients import scene_coefficients
 from tests.conftest import scene_path
 
 

@@ -4,9 +4,9 @@ arithmetic."""
 
 import pytest
 
-from continuum.case import load_case
-from continuum.fill import initial_composition
-from continuum.grid import build_grid
+from continuum.hopper.fill import initial_composition
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
 from tests.conftest import scene_path
 
 

@@ -3,9 +3,9 @@ the exact volume fraction, cut cone cells, and the onset time."""
 
 import numpy as np
 
-from continuum.flowing_fraction import sample_critical_time
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.stagnant.flowing_fraction import sample_critical_time
 
 
 class Field:

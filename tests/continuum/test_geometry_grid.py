@@ -4,10 +4,16 @@ definitions, and the paper's meshes against the exact hopper and fill volumes (i
 import numpy as np
 import pytest
 
-from continuum.case import load_case
-from continuum.geometry import (FillSurface, Hopper, exact_fill_volume, fill_volume,
-                                remaining_volume, remaining_volumes)
-from continuum.grid import build_grid, without_small_cells
+from continuum.hopper.geometry import (
+    FillSurface,
+    Hopper,
+    exact_fill_volume,
+    fill_volume,
+    remaining_volume,
+    remaining_volumes,
+)
+from continuum.hopper.grid import build_grid, without_small_cells
+from continuum.io.case import load_case
 from tests.conftest import SCENES, scene_path
 
 

@@ -12,7 +12,12 @@ joins the flow (the whole-cell switch at the centroid's T_c gave a 4.6 wt% step 
 import numpy as np
 import pytest
 
-from continuum.kinematic import FACE_SAMPLES, channel_fluxes, face_openings, source_weights
+from continuum.kinematic.velocity import (
+    FACE_SAMPLES,
+    channel_fluxes,
+    face_openings,
+    source_weights,
+)
 from continuum.run import run_scene
 from tests.conftest import scene_path
 

@@ -1,4 +1,4 @@
-"""Surface avalanche of the momentum closure (`continuum.momentum_avalanche`) on small meshes: a
+"""Surface avalanche of the momentum closure (`continuum.momentum.avalanche`) on small meshes: a
 steep-walled crater relaxes to the repose slope, conserving solids and every species to
 round-off, bounded, with held material (the dead zone) kept and material never passing through
 full cells;
@@ -6,13 +6,13 @@ and in a short momentum run of scene 6.2 the avalanche runs and keeps the balanc
 
 import numpy as np
 import pytest
-from numba import njit
 
-from continuum.case import load_case
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
-from continuum.momentum_avalanche import avalanche, column_height
-from continuum.momentum_closure import build_momentum_grid, simulate_momentum
+from common.jit import njit
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.momentum.avalanche import avalanche, column_height
+from continuum.momentum.closure import build_momentum_grid, simulate_momentum
 from continuum.run import build_model
 
 PACK = 0.66
@@ -143,7 +143,7 @@ def test_closure_holds_the_dead_zone():
 def test_momentum_run_with_avalanche_keeps_balances():
     """Scene 6.2 (binary, segregating) on 7 x 10 + 2 air rows, 2 s: the avalanche moves
     material and the species and solids balances hold to round-off."""
-    from continuum.coefficients_source import scene_coefficients
+    from continuum.species.coefficients import scene_coefficients
     case = load_case("cases/flat_binary_6_2.yaml", {"mesh.n_r": 7, "mesh.n_z": 10,
                                                     "mesh.headroom_cells": 2,
                                                     "physics.flow_closure": "momentum"})

@@ -1,17 +1,22 @@
-"""Scene-level momentum closure (`continuum.momentum_closure`) on small meshes: species
+"""Scene-level momentum closure (`continuum.momentum.closure`) on small meshes: species
 conservation with segregation, passive transport of a uniform fill, the outlet material rate,
 the headroom grid, compaction with species, snapshots and failure reporting."""
 
 import numpy as np
 import pytest
 
-from continuum.case import load_case
-from continuum.coefficients_source import scene_coefficients
-from continuum.discharge import SolverError
-from continuum.grid import build_grid
-from continuum.momentum_closure import (_ladder, build_momentum_grid, build_momentum_solver,
-                                        settle_species, simulate_momentum)
+from continuum.errors import SolverError
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.momentum.closure import (
+    build_momentum_grid,
+    build_momentum_solver,
+    simulate_momentum,
+    step_ladder,
+)
+from continuum.momentum.transport import settle_species
 from continuum.run import build_model
+from continuum.species.coefficients import scene_coefficients
 
 CASES = "cases"
 
@@ -139,13 +144,13 @@ def test_divergence_raises_solver_error_naming_time_and_cell():
 def test_step_ladder_stays_within_half_an_octave_of_the_bound():
     rng = np.random.default_rng(5)
     for bound in np.exp(rng.uniform(np.log(1e-6), np.log(2.0), 2000)):
-        dt = _ladder(1.0, bound)
+        dt = step_ladder(1.0, bound)
         assert dt <= min(bound, 1.0) * (1 + 1e-12)
         assert dt > min(bound, 1.0) * 2.0 ** -0.5 * (1 - 1e-12)
         n = 2.0 * np.log2(1.0 / dt)
         assert abs(n - round(n)) < 1e-9                   # on a rung: few distinct steps
-    assert _ladder(1e-3, 5e-3) == 1e-3
-    assert _ladder(1.0, 0.5) == 0.5 and _ladder(1.0, 2 ** -0.5) == pytest.approx(2 ** -0.5)
+    assert step_ladder(1e-3, 5e-3) == 1e-3
+    assert step_ladder(1.0, 0.5) == 0.5 and step_ladder(1.0, 2 ** -0.5) == pytest.approx(2 ** -0.5)
 
 
 def test_lagged_viscosity_skip_converges_to_renewing_every_step():
@@ -220,7 +225,7 @@ def test_scene_6_1_courant_limited_full_discharge_runs_to_the_end():
 
 def test_two_rate_step_halves_the_momentum_solves_and_keeps_the_outlet():
     """momentum.cfl = 1 (the velocity field updated at Courant number 1, the transport in
-    sub-steps at 1/2, `momentum_closure` "Time step") against 1/2, scene 6.3 on a 9 x 35 mesh
+    sub-steps at 1/2, `momentum.closure` "Time step") against 1/2, scene 6.3 on a 9 x 35 mesh
     (cut cells) over 60 s at the Courant-limited step: about half the momentum steps, sub-steps
     in almost all of them, every species conserved, and the outlet volume of each species the
     same to 1e-3 (measured 7.7e-5)."""

@@ -6,12 +6,13 @@ import functools
 import numpy as np
 import pytest
 
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
-from continuum.momentum import MomentumDivergence, MomentumSolver, outlet_flow_rate
-from continuum.momentum_discharge import run_discharge, settle_solids
-from continuum.stagnant import StagnantZoneModel
-from continuum.viscosity import ViscosityParams, critical_time_field
+from continuum.errors import MomentumDivergence
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.momentum.discharge import run_discharge, settle_solids
+from continuum.momentum.solver import MomentumSolver
+from continuum.momentum.viscosity import ViscosityParams, critical_time_field
+from continuum.stagnant.model import StagnantZoneModel, outlet_flow_rate
 
 REPOSE = np.radians(34.0)
 RHO_S, PHI_MAX, Q = 900.0, 0.66, 0.98e-3
@@ -193,7 +194,8 @@ def test_width_counts_the_air_over_the_crater_as_inside_the_flowing_zone():
     the wall. The width is the flowing material's outer edge (as the stagnant-zone model's
     width is the stagnant material's inner edge), not 0 from the slow air on the axis."""
     from types import SimpleNamespace
-    from continuum.momentum_discharge import flow_diagnostics, speed_width
+
+    from continuum.momentum.discharge import flow_diagnostics, speed_width
     hopper = Hopper(0.5, 1.0, 0.0, 0.05, 0.05)
     grid = build_grid(hopper, FillSurface(1.0, 0.0, 0.5), 10, 10)       # dr = 0.05, dz = 0.1
     speed = np.full(grid.shape, 1e-6)                 # stagnant material
@@ -219,7 +221,7 @@ def test_face_width_is_the_outer_face_of_the_last_flowing_ring():
     the last ring from the axis at or above the threshold (a slow ring further out that moves
     above it does not count), 0 when the axis ring is below it, the wall when all rings are
     above it; speed_width on the same speeds crosses between that ring's centre and the next."""
-    from continuum.momentum_discharge import speed_width, speed_width_faces
+    from continuum.momentum.discharge import speed_width, speed_width_faces
     r_faces = np.linspace(0.0, 0.5, 11)
     r_centers = 0.5 * (r_faces[1:] + r_faces[:-1])
     speed = np.r_[0.8, 0.7, 0.5, 0.3, 1e-5, 1e-5, 2e-3, 1e-5, 1e-5, 1e-5]
@@ -234,7 +236,8 @@ def test_stagnant_ratio_counts_material_the_viscosity_holds_still():
     whose material's flowing fraction is 0 is stagnant for the stagnant-speed check; a cell with
     f > 0 is not."""
     from types import SimpleNamespace
-    from continuum.momentum_discharge import flow_diagnostics
+
+    from continuum.momentum.discharge import flow_diagnostics
     hopper = Hopper(0.5, 1.0, 0.0, 0.05, 0.05)
     grid = build_grid(hopper, FillSurface(1.0, 0.0, 0.5), 10, 10)
     speed = np.full(grid.shape, 1e-6)
@@ -260,9 +263,9 @@ def scene_6_1_run():
     """cases/consistency_6_1.yaml with the momentum closure on the paper's 14 x 40 mesh plus 4
     air rows, to 1.1 x the stagnant-zone model's end (about 5 min on one core), run once per
     session for the two tests below: (case, model, result, sample times, diagnostics)."""
-    from continuum.case import load_case
-    from continuum.momentum_closure import build_momentum_grid, simulate_momentum
-    from continuum.momentum_discharge import flow_diagnostics
+    from continuum.io.case import load_case
+    from continuum.momentum.closure import build_momentum_grid, simulate_momentum
+    from continuum.momentum.discharge import flow_diagnostics
     from continuum.run import build_model
     case = load_case("cases/consistency_6_1.yaml", {"physics.flow_closure": "momentum",
                                                     "mesh.headroom_cells": 4})
@@ -282,11 +285,11 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     """Issue 3 item 6, the parts met: volume conserved to 1e-10; outlet material rate Q within 1%
     at every step from the channel reaching the surface until the stagnant-zone model's crater
     apex reaches the outlet plane (268.8 s: no material left above the orifice; measured 2e-11,
-    the surface avalanche keeps the channel fed, `continuum.momentum_avalanche`); speed in
+    the surface avalanche keeps the channel fed, `continuum.momentum.avalanche`); speed in
     stagnant cells (flowing fraction 0, holding material) below 1e-3 of the outlet speed from
     1 s after the channel reaches the surface (measured 6.0e-4 sampled every 250 steps as here,
     and every 25 steps, results/benchmarks/flow_scene_6_1_fine25.json: the sub-cell flowing
-    fraction, `continuum.flowing_fraction`); discharge end within 8% of the stagnant-zone
+    fraction, `continuum.stagnant.flowing_fraction`); discharge end within 8% of the stagnant-zone
     model's 276.2 s (measured 276.2 s). Also: the flowing region the solver's viscosity uses
     (the flowing fraction f of the sub-cell T_c samples, of the material in partly filled
     cells) has the model's width at 0.47 m within 8% for t <= 160 s, and within 2% (measured
@@ -294,7 +297,7 @@ def test_scene_6_1_outlet_rate_balance_stagnant_speed_and_end():
     the whole-cell switch at the centroid). That is the stagnant boundary as the paper's solver
     draws it (its Fig 8, from the T_c switch), not the velocity-defined width, which misses
     (test_scene_6_1_full_discharge)."""
-    from continuum.momentum_discharge import discharge_end
+    from continuum.momentum.discharge import discharge_end
     case, model, res, t, diag = scene_6_1_run()
     initial = res.initial.sum()
     lost = sum(res.stats["lost_through_top_m3"])
@@ -347,7 +350,7 @@ def test_scene_6_1_full_discharge():
     width = np.array([x["width_1e-3"] for x in diag])
     model_w = model.level_width(0.47, t)
     cmp_ = (t <= 160) & (t > reach) & np.isfinite(width) & np.isfinite(model_w)
-    from continuum.momentum_discharge import discharge_end
+    from continuum.momentum.discharge import discharge_end
     cum = np.concatenate([[0.0], np.cumsum(res.outlet_volume.sum(axis=1))])
     times = np.concatenate([[0.0], res.times])
     idx = np.searchsorted(times, t)

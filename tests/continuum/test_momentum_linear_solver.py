@@ -1,18 +1,18 @@
 """The coupled momentum solve by band LU, by SuperLU and through its stream-function null space
-(`continuum.momentum_nullspace`) gives the same flow; the default "auto" takes the null-space
+(`continuum.momentum.nullspace`) gives the same flow; the default "auto" takes the null-space
 solve, by band LU or, when the band would be large (`momentum.BANDED_MAX_BYTES`), SuperLU."""
 
 import numpy as np
 from scipy.linalg.lapack import dpbtrf
 
-import continuum.momentum as momentum
-from continuum import momentum_kernels as mk
-from continuum import momentum_nullspace as ns
-from continuum.grid import build_grid
-from continuum.geometry import FillSurface, Hopper
-from continuum.momentum import MomentumSolver
-from continuum.viscosity import ViscosityParams
-from tests.continuum.test_momentum_flow import PHI_MAX, Q, REPOSE, RHO_S, scene_6_1
+import continuum.momentum.solver as momentum
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.momentum import kernels as mk
+from continuum.momentum import nullspace as ns
+from continuum.momentum.solver import MomentumSolver
+from continuum.momentum.viscosity import ViscosityParams
+from tests.continuum.test_momentum_flow import PHI_MAX, REPOSE, RHO_S, Q, scene_6_1
 
 
 def run(linear_solver, steps=40):
@@ -36,7 +36,7 @@ def test_band_lu_and_superlu_agree():
 
 def test_null_space_solve_gives_the_coupled_flow_and_pressure():
     band, null = run("banded"), run("nullspace")
-    assert null[0]._ns is not None and not null[0]._ns.use_splu
+    assert null[0].nullspace_solver is not None and not null[0].nullspace_solver.use_splu
     assert same_flow(band, null)
     p_band, p_null = band[0].p, null[0].p
     assert np.max(np.abs(p_null - p_band)) < 1e-9 * np.max(np.abs(p_band))
@@ -44,10 +44,10 @@ def test_null_space_solve_gives_the_coupled_flow_and_pressure():
 
 def test_auto_takes_the_null_space_and_superlu_for_a_large_band(monkeypatch):
     small, *_ = run("auto", steps=2)
-    assert small._ns is not None and not small._ns.use_splu
+    assert small.nullspace_solver is not None and not small.nullspace_solver.use_splu
     monkeypatch.setattr(momentum, "BANDED_MAX_BYTES", 1.0)
     large = run("auto")
-    assert large[0]._ns.use_splu
+    assert large[0].nullspace_solver.use_splu
     assert same_flow(large, run("banded"))
 
 
@@ -118,5 +118,5 @@ def test_failed_cholesky_falls_back_to_the_band_lu(monkeypatch):
         return (band, 1) if len(calls) == 1 else dpbtrf(band, lower=lower)
     monkeypatch.setattr(ns, "dpbtrf", refuse_first)
     solver, *flow = run("nullspace")
-    assert not solver._ns.symmetric
+    assert not solver.nullspace_solver.symmetric
     assert same_flow((solver, *flow), run("banded"))

@@ -1,21 +1,25 @@
-"""Transport step of the momentum closure (`momentum_closure.transport_step`,
+"""Transport step of the momentum closure (`momentum.transport.transport_step`,
 `limited_species_step`) and the solids-controlled outlet of `MomentumSolver`, on small meshes
 against conservation, positivity and hand-computed outlet rates."""
 
 import numpy as np
 import pytest
 
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
-from continuum.momentum import MomentumSolver
-from continuum.momentum_closure import (negative_species, positive_compositions, tie_fraction,
-                                        transport_step)
-from continuum.momentum_kernels import cfl_time_step
-from continuum.stagnant import StagnantZoneModel
-from continuum.transport import species_step
-from continuum.advection import composition_faces
-from continuum.momentum_faces import limited_faces
-from continuum.viscosity import ViscosityParams
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.momentum.faces import limited_faces
+from continuum.momentum.kernels import cfl_time_step
+from continuum.momentum.solver import MomentumSolver
+from continuum.momentum.transport import (
+    negative_species,
+    positive_compositions,
+    tie_fraction,
+    transport_step,
+)
+from continuum.momentum.viscosity import ViscosityParams
+from continuum.species.advection import composition_faces
+from continuum.species.transport import species_step
+from continuum.stagnant.model import StagnantZoneModel
 
 PACK = 0.66
 
@@ -207,7 +211,7 @@ def test_negative_species_bound_is_per_cell_volume_and_throughput():
 
 @pytest.mark.parametrize("n_k", [1, 3])
 def test_limited_faces_are_bitwise_the_advection_face_values(n_k):
-    """`momentum_faces.limited_faces` (scalar indexing) returns bitwise the face values of
+    """`momentum.faces.limited_faces` (scalar indexing) returns bitwise the face values of
     `advection.composition_faces`, on adversarial states with both flux signs, the outlet and
     the open top."""
     rng = np.random.default_rng(11)

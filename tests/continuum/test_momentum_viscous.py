@@ -18,9 +18,9 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from continuum import momentum_kernels as mk
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.momentum import kernels as mk
 
 R, H, MU, G = 0.1, 0.05, 3.0, 50.0     # m, m, Pa s, Pa/m
 
@@ -107,7 +107,7 @@ def test_hoop_term_matters():
 #     u(r) = G (R^2 - a^2) / (4 mu_max) + G (a^2 - r^2) / (4 mu_fl)      for r < a,
 #     Q = pi G a^4 / (8 mu_fl) + pi G a^2 (R^2 - a^2) / (4 mu_max) + pi G (R^2 - a^2)^2 / (8 mu_max).
 # The cells get their viscosity from `viscosity.pseudo_viscosity` with the flowing fraction of
-# `flowing_fraction.sample_critical_time` (T_c = 0 for r < a, never beyond), so the test runs
+# `stagnant.flowing_fraction.sample_critical_time` (T_c = 0 for r < a, never beyond), so the test runs
 # the solver's own path from the stagnant-zone field to the cell viscosity.
 MU_MAX = 1e4 * MU
 PIPE_H, PIPE_NZ = 1.0, 20       # m: ten radii, the flow is fully developed at the top row
@@ -131,14 +131,18 @@ def annulus_exact_rate(a):
 def annulus_corner_viscosity(grid, tc, mu, f):
     """The solver's corners (`MomentumSolver._corner_viscosity`): of each cell's quarter nearest
     the corner, phi = 1 (full cells, mu_b = mu_gran)."""
-    from continuum.viscosity import quarter_viscosity
+    from continuum.momentum.viscosity import quarter_viscosity
     full = np.ones(grid.shape)
     mu_q = quarter_viscosity(mu, f, tc.quarter_fraction(0.0, full, f), MU_MAX)
     return mk.corner_viscosity_quarters(np.ascontiguousarray(mu_q), grid.volume)
 
 
 def annulus_cell_viscosity(grid, hopper, a, subsamples):
-    from continuum.viscosity import ViscosityParams, critical_time_field, pseudo_viscosity
+    from continuum.momentum.viscosity import (
+        ViscosityParams,
+        critical_time_field,
+        pseudo_viscosity,
+    )
     repose = np.radians(30.0)
     params = ViscosityParams(repose, 0.66, mu_max=MU_MAX, mu_min=1e-3 * MU)
     # Drucker-Prager value exactly MU at zero strain rate: p sin(phi) / (phi_max gamma_reg) = MU
@@ -258,7 +262,7 @@ def test_whole_cell_corners_with_a_stagnant_annulus_inside_a_cell():
     the cell viscosities of `pseudo_viscosity` from sub-cell T_c samples (harmonic blend in the
     partly flowing ring) against the whole-cell switch at the centroid (subsamples = 0). Both
     converge at first order: the corner viscosity is the geometric mean of the four cells around
-    a corner (`momentum_kernels.corner_viscosity`), and between a flowing ring and a stagnant one
+    a corner (`momentum.kernels.corner_viscosity`), and between a flowing ring and a stagnant one
     (mu_max / mu_fl = 1e4 here) it is sqrt(mu_fl mu_max), so the discrete no-slip line sits near
     the centre of the last flowing ring rather than at a. The fraction makes that line move
     with a inside the cell instead of jumping a whole cell at the centroid: measured at 8 .. 64

@@ -1,12 +1,12 @@
-"""outlet.csv, the outlet stream as a table (`continuum.outlet_table`)."""
+"""outlet.csv, the outlet stream as a table (`continuum.io.outlet_table`)."""
 
 import json
 
 import numpy as np
 import pytest
 
-from continuum.case import load_case
-from continuum.outlet_table import model_outlet, outlet_columns
+from continuum.io.case import load_case
+from continuum.io.outlet_table import model_outlet, outlet_columns
 from continuum.run import run_scene
 from tests.conftest import scene_path
 

@@ -15,15 +15,23 @@ import dataclasses
 import numpy as np
 import pytest
 
-from continuum.case import load_case
-from continuum.coefficients_source import Coefficients, scene_coefficients
-from continuum.discharge import kinematic_step_fields, simulate_kinematic
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.kinematic.discharge import kinematic_step_fields, simulate_kinematic
 from continuum.run import build_model, needs_transport
-from continuum.segregation import (mechanisms, segregation_fluxes, segregation_fluxes_reference,
-                                   strain_rate)
-from continuum.transport import compositions_into, species_step, species_step_into
+from continuum.species.coefficients import Coefficients, scene_coefficients
+from continuum.species.segregation import (
+    mechanisms,
+    segregation_fluxes,
+    segregation_fluxes_reference,
+    strain_rate,
+)
+from continuum.species.transport import (
+    compositions_into,
+    species_step,
+    species_step_into,
+)
 from tests.conftest import scene_path
 
 MONO = {"mixture.species": ["mono"], "mixture.diameters_m": [0.0039], "mixture.weight_fractions": [1.0],

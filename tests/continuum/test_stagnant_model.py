@@ -4,11 +4,17 @@ final state and the paper's discharge-end times."""
 import numpy as np
 import pytest
 
-from continuum.case import load_case
-from continuum.geometry import FillSurface, Hopper, revolved_volume
+from continuum.hopper.geometry import FillSurface, Hopper, revolved_volume
+from continuum.io.case import load_case
 from continuum.run import build_model
-from continuum.stagnant import (StagnantZoneModel, free_fall_flow_rate, number_mean_diameter,
-                                retained_material_expected, sink_critical_time, sink_velocity)
+from continuum.stagnant.model import (
+    StagnantZoneModel,
+    free_fall_flow_rate,
+    number_mean_diameter,
+    retained_material_expected,
+    sink_critical_time,
+    sink_velocity,
+)
 from tests.conftest import scene_path
 
 

@@ -6,13 +6,22 @@ with a clear refusal. The slow group runs a few of the matrix's cases in full.""
 
 import pytest
 
-from benchmarks.stress_matrix import B62, B63, CASES, P63, check_bounds, run_case, times100
-from continuum.case import CaseError, load_case
-from continuum.coefficients_source import scene_coefficients
-from continuum.discharge import simulate_kinematic
-from continuum.discharge_kernel import SEGREGATION_MIN_MATERIAL
-from continuum.grid import build_grid
+from benchmarks.stress_matrix import (
+    B62,
+    B63,
+    CASES,
+    P63,
+    check_bounds,
+    run_case,
+    times100,
+)
+from continuum.errors import CaseError
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.kinematic.discharge import simulate_kinematic
+from continuum.kinematic.kernel import SEGREGATION_MIN_MATERIAL
 from continuum.run import build_model
+from continuum.species.coefficients import scene_coefficients
 from tests.conftest import scene_path
 
 

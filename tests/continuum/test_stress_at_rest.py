@@ -3,9 +3,14 @@
 import numpy as np
 import pytest
 
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
-from continuum.stress_at_rest import StressAtRest, cone_slice, figure_stress_at_rest, janssen
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.stagnant.stress_at_rest import (
+    StressAtRest,
+    cone_slice,
+    figure_stress_at_rest,
+    janssen,
+)
 
 RHO, G = 594.0, 9.81
 

@@ -4,17 +4,17 @@ invariance under permutation of the species."""
 
 import numpy as np
 import pytest
-from numba import njit
 
-from continuum.advection import flux_divergence
-from continuum.case import load_case
-from continuum.coefficients_source import scene_coefficients
-from continuum.discharge import simulate_kinematic
-from continuum.fill import initial_composition
-from continuum.geometry import FillSurface, Hopper
-from continuum.grid import build_grid
+from common.jit import njit
+from continuum.hopper.fill import initial_composition
+from continuum.hopper.geometry import FillSurface, Hopper
+from continuum.hopper.grid import build_grid
+from continuum.io.case import load_case
+from continuum.kinematic.discharge import simulate_kinematic
 from continuum.run import build_model
-from continuum.segregation import segregation_fluxes
+from continuum.species.advection import flux_divergence
+from continuum.species.coefficients import scene_coefficients
+from continuum.species.segregation import segregation_fluxes
 from tests.conftest import scene_path
 
 
@@ -124,7 +124,7 @@ def test_segregation_fluxes_sum_to_zero_and_vanish_outside_flow():
 
 
 # -- 1-D column: constant percolation drift against diffusion -------------------------------------
-@njit(cache=True)
+@njit
 def _relax_column(c, active, area_r, area_z, volume, dr, dz, D, S, P, d, dt, n_steps):
     gamma = np.ones(active.shape)
     for _ in range(n_steps):
@@ -175,7 +175,7 @@ def test_column_reaches_logistic_steady_state_with_measured_order():
 
 def test_cone_cut_cells_never_exceed_max_packing():
     """The material tables hold exactly the grid's fill: phi <= phi_max at t = 0 in every cut cell."""
-    from continuum.kinematic import build_material_tables
+    from continuum.kinematic.velocity import build_material_tables
     case = load_case(scene_path("conical_ternary_6_3"))
     grid = build_grid(case.hopper, case.surface, *case.mesh_shape)
     tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)

@@ -4,7 +4,11 @@ the linear transition band and eq 2b."""
 import numpy as np
 import pytest
 
-from continuum.viscosity import ViscosityParams, drucker_prager, pseudo_viscosity
+from continuum.momentum.viscosity import (
+    ViscosityParams,
+    drucker_prager,
+    pseudo_viscosity,
+)
 
 PHI_R = np.radians(34.0)
 
@@ -56,7 +60,7 @@ def test_nothing_flows_before_critical_time():
 def test_partly_flowing_cells_blend_harmonically_and_the_band_stays_monotone():
     """A flowing fraction f in (0, 1): 1/mu = f/mu_fl + (1 - f)/mu_max; flowing mask f > 0; the
     band cell next to a cell with tiny f is at least as stiff as that cell."""
-    from continuum.flowing_fraction import SubcellCriticalTime
+    from continuum.stagnant.flowing_fraction import SubcellCriticalTime
     params = ViscosityParams(PHI_R, band_cells=1)
     n_z, n_r = 2, 5
     f = np.array([1.0, 0.5, 1e-5, 0.0, 0.0])
@@ -91,7 +95,7 @@ def test_quarter_viscosity_blends_each_quarter_with_its_own_fraction():
     """A partly flowing cell's quarters take the harmonic blend with their own fraction and the
     cell's flowing value; a quarter at the cell's fraction gets the cell's viscosity back;
     stagnant, band and flowing cells give theirs to all quarters."""
-    from continuum.viscosity import quarter_viscosity
+    from continuum.momentum.viscosity import quarter_viscosity
     mu_max, mu_fl = 1e6, 250.0
     f = np.array([[0.0, 0.3, 1.0, 0.0]])
     mu_gran = np.array([[mu_max, 1.0 / (0.3 / mu_fl + 0.7 / mu_max), mu_fl, 4e5]])   # 4e5: band
@@ -113,7 +117,7 @@ def test_quarter_blend_is_the_cell_blend_of_granular_viscosity():
     """The quarters use the law of `granular_viscosity` (one cell, f = 0.3, no band): a quarter
     at the cell's fraction gets the cell's mu_gran back, one at f_q = 1 the Drucker-Prager
     value, to round-off."""
-    from continuum.viscosity import granular_viscosity, quarter_viscosity
+    from continuum.momentum.viscosity import granular_viscosity, quarter_viscosity
     mu_max, sin_phi, packing, reg, mu_min = 1e6, np.sin(np.radians(34.0)), 0.66, 0.1, 1.0
     p, gamma = np.array([[3000.0]]), np.array([[2.0]])
     f = np.array([[0.3]])

@@ -166,7 +166,8 @@ def test_cli_old_log_is_not_shown_as_progress(replay, capsys, tmp_path):
 
 
 def test_planned_phases_match_the_driver_schedule():
-    from dem import cell as cellmod, deck, load_material
+    from dem import cell as cellmod
+    from dem import deck, load_material
     material = load_material(MATERIALS / "lytag_binary.yaml")
     conditions = deck.run_conditions(material, "quick")
     cell = cellmod.build_cell(material, conditions["particle_count"], conditions["gap_m"],

@@ -1,0 +1,183 @@
+"""Schema of a scene file (cases/<scene>.yaml): every key with its type, unit, default, allowed
+range and meaning. `continuum.io.case.load_case` validates a scene against it before any work.
+
+Each entry is Field(kind, unit, default, low, high, doc) or a choice list. REQUIRED marks keys
+without a default. Ranges are open `(` or closed `[` as written in `bounds`. Units are SI; angles
+in degrees in the file (converted to radians by the loader).
+"""
+
+from dataclasses import dataclass
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Field:
+    kind: str              # "float", "int", "str", "bool", "floats", "strs", "float_lists", "choice"
+    unit: str
+    default: object
+    doc: str
+    low: float = None
+    high: float = None
+    bounds: str = "()"     # "()" open, "[]" closed, "[)" or "(]"
+    choices: tuple = ()
+    nullable: bool = False
+
+    def range_text(self):
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.low is None and self.high is None:
+            return "any"
+        lo = "-inf" if self.low is None else repr(self.low)
+        hi = "inf" if self.high is None else repr(self.high)
+        return f"{self.bounds[0]}{lo}, {hi}{self.bounds[1]}"
+
+
+F = Field
+SCHEMA = {
+    "name": F("str", "-", REQUIRED, "Scene name; also the name of its result files."),
+    "base": F("str", "-", None, "Scene this file is a variant of: cases/<base>.yaml (beside this "
+              "file) is read first and this file's keys replace its keys, mapping by mapping "
+              "(a list or a value is replaced whole). Default null: a scene of its own.",
+              nullable=True),
+    "description": F("str", "-", "", "Free text: what the scene is and where its numbers come from."),
+    "material": F("str", "-", REQUIRED, "DEM material file dem/materials/<material>.yaml whose "
+                  "coefficients this scene uses in 'file' coefficient mode."),
+    "geometry": {
+        "cylinder_height_m": F("float", "m", REQUIRED, "Height of the cylindrical section.", 0.0, 100.0, "(]"),
+        "cylinder_diameter_m": F("float", "m", REQUIRED, "Diameter of the cylindrical section.", 0.0, 100.0, "(]"),
+        "cone_height_m": F("float", "m", 0.0, "Height of the conical section below the cylinder; 0 "
+                           "for a flat-bottomed hopper.", 0.0, 100.0, "[]"),
+        "outlet_diameter_m": F("float", "m", REQUIRED, "Diameter of the central circular outlet.", 0.0, 100.0, "(]"),
+        "cone_half_angle_deg": F("float", "deg", None, "Half-angle of the cone from the vertical. "
+                                 "Default null: the cone closes on the outlet. A smaller angle leaves a "
+                                 "flat ledge around the outlet (an insert).", 0.0, 90.0, "()", nullable=True),
+    },
+    "mixture": {
+        "species": F("strs", "-", REQUIRED, "Names of the size classes, coarse to fine, as in the material file."),
+        "diameters_m": F("floats", "m", REQUIRED, "Particle diameter of each species.", 0.0, 1.0, "(]"),
+        "weight_fractions": F("floats", "-", REQUIRED, "Weight fraction of each species in the fill; "
+                              "they sum to 1.", 0.0, 1.0, "[]"),
+        "solid_density_kg_m3": F("float", "kg m-3", REQUIRED, "Density of the particles' solid.", 0.0, 30000.0, "(]"),
+        "max_packing_fraction": F("float", "-", 0.66, "Maximum solids volume fraction phi_max.", 0.0, 1.0, "()"),
+        "angle_of_repose_deg": F("float", "deg", REQUIRED, "Angle of repose phi.", 0.0, 90.0, "()"),
+        "air_density_kg_m3": F("float", "kg m-3", 1.2, "Density of the interstitial air.", 0.0, 100.0, "[]"),
+        "air_viscosity_Pa_s": F("float", "Pa s", 1.8e-5, "Viscosity of the air.", 0.0, 1.0, "[]"),
+    },
+    "fill": {
+        "surface": F("choice", "-", "flat", "Top of the fill: flat, or a heap at the angle of repose "
+                     "with its rim on the wall.", choices=("flat", "heap")),
+        "rim_height_m": F("float", "m", None, "Height of the fill at the wall. Default null: the top of "
+                          "the cylindrical section.", 0.0, 100.0, "(]", nullable=True),
+        "solids_fraction": F("float", "-", None, "Solids volume fraction of the fill. Default null: "
+                             "the maximum packing fraction.", 0.0, 1.0, "(]", nullable=True),
+        "composition": F("choice", "-", "uniform", "Initial composition: uniform (mixture.weight_fractions "
+                         "everywhere), compartments (segregation-tester profile, axis to wall), or "
+                         "table (weight fractions at radii).", choices=("uniform", "compartments", "table")),
+        "compartment_weight_fractions": F("float_lists", "-", None, "For composition: compartments. One "
+                                          "list of species weight fractions per compartment, from the "
+                                          "axis to the wall (widths: compartment_widths).", 0.0, 1.0, "[]", nullable=True),
+        "compartment_widths": F("choice", "-", "equal_radius", "How compartments map onto the "
+                                "hopper radius: equal_radius (equal radial widths) or equal_area "
+                                "(equal shares of the cross-section, so equal masses, as the "
+                                "tester's equal compartments hold; the ring means then equal the "
+                                "compartment means).", choices=("equal_radius", "equal_area")),
+        "table_radius_m": F("floats", "m", None, "For composition: table. Radii of the table rows.",
+                            0.0, 100.0, "[]", nullable=True),
+        "table_weight_fractions": F("float_lists", "-", None, "For composition: table. Species weight "
+                                    "fractions at each table radius (interpolated linearly in r).",
+                                    0.0, 1.0, "[]", nullable=True),
+        "composition_source": F("str", "-", "", "Where the fill composition comes from, and what is assumed."),
+    },
+    "discharge": {
+        "mode": F("choice", "-", "controlled", "controlled: material pulled out at flow_rate_m3_s; "
+                  "free_fall: the correlation 0.58 g^0.5 d_out^2.5 (tan a)^-0.35.",
+                  choices=("controlled", "free_fall")),
+        "flow_rate_m3_s": F("float", "m3 s-1", None, "Volumetric discharge rate (controlled mode).",
+                            0.0, 10.0, "(]", nullable=True),
+        "dilation_ratio": F("float", "-", 0.1, "drho/rho_fl, the bulk-density change at the onset of "
+                            "flow over the flowing density (paper: 0.1).", 0.0, 1.0, "(]"),
+        "kinematic_constant_m": F("float", "m", None, "Kinematic constant B. Default null: the number-mean "
+                                  "particle diameter (the paper's choice).", 0.0, 1.0, "(]", nullable=True),
+        "gravity_m_s2": F("float", "m s-2", 9.81, "Gravitational acceleration.", 0.0, 100.0, "(]"),
+    },
+    "mesh": {
+        "n_r": F("int", "-", REQUIRED, "Cells across the radius (paper's mesh, Table 1).", 2, 4000, "[]"),
+        "n_z": F("int", "-", REQUIRED, "Cells over the height of the domain (to the heap apex).", 2, 8000, "[]"),
+        "refinement": F("int", "-", 1, "Multiplies n_r and n_z (mesh studies).", 1, 64, "[]"),
+        "headroom_cells": F("int", "-", 0, "Rows of air above the top of the domain (the wall top "
+                            "or the heap apex), same dz, wall extended; multiplied by refinement. "
+                            "The momentum closure needs them so that material the flow lifts at "
+                            "the free surface stays inside (`momentum.closure.build_momentum_grid`).",
+                            0, 1000, "[]"),
+    },
+    "report": {
+        "boundary_times_s": F("floats", "s", None, "Times at which the stagnant-zone boundary is written. "
+                              "Default null: ten times spread over the discharge.", 0.0, 1e7, "[]", nullable=True),
+        "width_height_m": F("float", "m", None, "Height at which the flowing-zone width is tracked. "
+                            "Default null: half the fill height.", 0.0, 100.0, "(]", nullable=True),
+        "n_times": F("int", "-", 401, "Samples of the time series (widths, surface) over the discharge.", 2, 100000, "[]"),
+    },
+    "physics": {
+        "flow_closure": F("choice", "-", "kinematic", "Velocity field: kinematic (Nedderman-Tuzun field "
+                          "in the flowing zone) or momentum (bulk momentum with pseudo-viscosity).",
+                          choices=("kinematic", "momentum")),
+        "segregation": F("bool", "-", True, "Solve the species equations with segregation fluxes "
+                         "(ignored for a single species)."),
+        "coefficients": F("choice", "-", "paper", "Segregation coefficients: paper (constants below, "
+                          "m2/s), scaled (dimensionless values times gamma_dot d^2), or file (the "
+                          "material's coefficient file from the coefficients stage).",
+                          choices=("paper", "scaled", "file")),
+        "diffusion_m2_s": F("floats", "m2 s-1", None, "Paper mode: diffusion coefficient per species.",
+                            0.0, 1.0, "[]", nullable=True),
+        "shear_segregation_m2_s": F("floats", "m2 s-1", None, "Paper mode: shear-induced segregation "
+                                    "coefficient per species.", 0.0, 1.0, "[]", nullable=True),
+        "percolation_m2_s": F("floats", "m2 s-1", None, "Paper mode: percolation coefficient per species.",
+                              0.0, 1.0, "[]", nullable=True),
+        "mu_max_Pa_s": F("float", "Pa s", 1e6, "Pseudo-viscosity of stagnant material (paper: 1e6).", 0.0, 1e15, "(]"),
+        "lateral_pressure_ratio": F("float", "-", 0.4, "Janssen's K for the stress state at rest.", 0.0, 1.0, "(]"),
+        "wall_friction_coefficient": F("float", "-", 0.3, "Wall friction mu_w for the stress state at rest.", 0.0, 2.0, "(]"),
+    },
+    "momentum": {
+        "gamma_reg_1_s": F("float", "s-1", 0.1, "Strain-rate regularisation of the Drucker-Prager "
+                           "pseudo-viscosity, mu_fl = p sin(phi_r) / (phi_max sqrt(gamma_dot^2 + "
+                           "gamma_reg^2)) (`continuum.momentum.viscosity`).", 0.0, 1e3, "(]"),
+        "mu_min_Pa_s": F("float", "Pa s", 1.0, "Floor of the flowing pseudo-viscosity (p -> 0 at the "
+                         "free surface).", 0.0, 1e15, "(]"),
+        "band_cells": F("int", "-", 1, "Width of the linear viscosity transition band on the "
+                        "stagnant side of the T_c boundary, cells.", 0, 100, "[]"),
+        "viscosity_interval": F("int", "-", 20, "Steps between viscosity updates (and matrix "
+                                "factorisations) of the lagged pseudo-viscosity.", 1, 100000, "[]"),
+        "viscosity_relaxation": F("float", "-", 0.3, "Weight w of the new Drucker-Prager value in "
+                                  "the geometric relaxation mu <- mu_old^(1-w) mu_new^w.", 0.0, 1.0, "(]"),
+        "settling_speed_m_s": F("float", "m s-1", 0.2, "Compaction of flowing material: solids fall "
+                                "into a partly filled flowing cell below at this hindered-settling "
+                                "speed (about sqrt(g d)); 0 turns it off (`momentum.closure`).",
+                                0.0, 100.0, "[]"),
+        "cone_lateral_pressure_ratio": F("float", "-", None, "Lateral pressure ratio of the cone's "
+                                         "slice balance in the stress state at rest (the initial "
+                                         "pressure). Default null: physics.lateral_pressure_ratio.",
+                                         0.0, 10.0, "(]", nullable=True),
+        "relax_onset": F("bool", "-", True, "A cell that starts flowing (crosses T_c) relaxes "
+                         "its viscosity geometrically from its stagnant value to the Drucker-Prager "
+                         "value (weight viscosity_relaxation per update) instead of jumping to it "
+                         "(`continuum.momentum.solver`, lagged coefficients)."),
+        "avalanche": F("bool", "-", True, "Surface avalanche: material at the free surface "
+                       "steeper than the angle of repose (all but the dead zone the stagnant-zone "
+                       "model never discharges) slides down the slope towards the channel, once "
+                       "per step (`continuum.momentum.avalanche`)."),
+        "cfl": F("float", "-", None, "Courant number of the momentum closure's step (the velocity "
+                 "field's update); above 1/2 the transport of each step runs in sub-steps at 1/2 "
+                 "(`continuum.momentum.closure`, \"Time step\"). At most 1: the explicit upwind "
+                 "inertia of the momentum step. Default null: time.cfl, at most 1/2.", 0.0, 1.0,
+                 "(]", nullable=True),
+    },
+    "time": {
+        "max_step_s": F("float", "s", None, "Largest time step. Default null: the paper's 1e-3 s with the "
+                        "momentum closure; with the kinematic closure only the Courant and stability "
+                        "bounds limit the step.", 0.0, 10.0, "(]", nullable=True),
+        "cfl": F("float", "-", 0.5, "Transport Courant number that sets the adaptive step.", 0.0, 1.0, "(]"),
+        "end_time_s": F("float", "s", None, "Simulated time. Default null: 5% past the predicted end "
+                        "of discharge.", 0.0, 1e7, "(]", nullable=True),
+    },
+}

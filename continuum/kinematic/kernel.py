@@ -1,0 +1,179 @@
+"""The kinematic-closure time loop as one numba kernel (see `discharge.py` for the algorithm).
+
+`advance` takes the state and every constant array, steps until `t_stop` or until its record
+buffers are full, and returns; the Python orchestrator calls it between snapshot times. Keeping
+the whole step inside one compiled function removes the per-step interpreter cost, which was
+most of the run time on the paper's meshes.
+"""
+
+import numpy as np
+
+from common.jit import njit
+from continuum.kinematic.velocity import (
+    channel_fluxes,
+    channel_top,
+    face_openings,
+    material_at,
+    source_weights,
+)
+from continuum.species.advection import outflow_rate
+from continuum.species.segregation import (
+    segregation_fluxes_into,
+    segregation_step_bound,
+    strain_rate,
+)
+from continuum.species.transport import compositions_into, species_step_into
+
+# A cell takes part in segregation only while it holds more material than this fraction of the
+# largest cell: below it the species volumes are round-off (the positivity tolerance is 1e-13)
+# and their ratios m_k / M, the compositions, are meaningless (a cell emptied by the crater to
+# 1e-15 of its volume was seen with compositions of +-100, which drove the segregation fluxes).
+SEGREGATION_MIN_MATERIAL = 1e-9
+
+# step-limit codes recorded per step
+LIMITS = ("courant", "positivity", "apex", "segregation", "max_step", "end")
+COURANT, POSITIVITY, APEX, SEGREGATION, MAX_STEP, END = range(6)
+
+
+@njit
+def crater_apex(t, flow_rate, end_vacated, vacated_table, apex_table):
+    """z_a(t) from Q t = V_vac(z_a), as `StagnantZoneModel.crater_apex`."""
+    vac = min(t * flow_rate, end_vacated)
+    return np.interp(vac, vacated_table, apex_table)
+
+
+@njit
+def kinematic_state(M, M_new, dt, t_new, tc, channel_cell, outlet_area, full, volume, loss, flowing,
+                    apex, z_faces):
+    """What the kinematic closure moves over a step to t_new (crater apex at `apex`, m): fills
+    `loss` (m^3/s uncovered by the crater) and `flowing` (t_new >= T_c, material present, not a
+    sliver; outlet cells with material always) in place. Returns (total loss S m^3/s, rows >=
+    which nothing flows or is uncovered, avalanche destination row, the shares (2, n_r) of it
+    and of the row above, `kinematic.source_weights`)."""
+    n_z, n_r = M.shape
+    S_total = 0.0
+    rows = 0
+    for j in range(n_z):
+        for i in range(n_r):
+            loss[j, i] = max(M[j, i] - M_new[j, i], 0.0) / dt
+            flowing[j, i] = tc[j, i] <= t_new and M_new[j, i] > 0.0 and channel_cell[j, i]
+            S_total += loss[j, i]
+            if loss[j, i] != 0.0 or flowing[j, i]:
+                rows = j + 1
+    for i in range(n_r):
+        if outlet_area[i] > 0.0 and M_new[0, i] > 0.0:
+            flowing[0, i] = True
+            rows = max(rows, 1)
+    target = channel_top(M_new, full, flowing)
+    rows = max(rows, min(target + 2, n_z))
+    return S_total, rows, target, source_weights(target, flowing, volume, apex, z_faces)
+
+
+@njit
+def advance(m, M, t, dt, t_stop,
+            full, apex_lo, apex_hi, table, tc, tc_face, channel_cell, volume, area_r, area_z, outlet_area,
+            r_faces, z_faces, r_centers, dr, dz, B, z_virtual,
+            flow_rate, end_vacated, vacated_table, apex_table,
+            D, S, P, d, scaled, segregating, cfl, max_step, dt_apex, positivity_tol,
+            rec_t, rec_out, rec_limit, n_rec):
+    """Step from t to t_stop (or until the record buffers are full). Returns
+    (m, M, t, dt, n_rec, status, F_r, F_z, gamma, flowing); status 0 = reached t_stop,
+    1 = buffers full, 2 = no admissible step (the caller raises).
+
+    Work arrays are allocated once per call, the compositions once per step (not per attempt),
+    and the species update stops at the highest row that flows or that the crater cuts (the rows
+    above are stagnant or empty and keep their volumes exactly)."""
+    n_k, n_z, n_r = m.shape
+    m = m.copy()                       # the kernel double-buffers m; the caller's array stays
+    m_try = np.empty_like(m)
+    gamma = np.zeros((n_z, n_r))
+    flowing = np.zeros((n_z, n_r), dtype=np.bool_)
+    active = np.zeros((n_z, n_r), dtype=np.bool_)
+    has = np.zeros((n_z, n_r), dtype=np.bool_)
+    loss = np.zeros((n_z, n_r))
+    lng = np.zeros((n_z, n_r))
+    c = np.zeros((n_k, n_z, n_r))
+    c_r = np.zeros((n_k, n_z, n_r + 1))
+    c_z = np.zeros((n_k, n_z + 1, n_r))
+    J_r = np.zeros((n_k, n_z, n_r + 1))
+    J_z = np.zeros((n_k, n_z + 1, n_r))
+    out_k = np.zeros(n_k)
+    arrivals = np.zeros(n_k)
+    F_r = np.zeros((n_z, n_r + 1))
+    F_z = np.zeros((n_z + 1, n_r))
+    opening = np.zeros((n_z + 1, n_r))
+    vol_max = volume.max()
+    min_material = SEGREGATION_MIN_MATERIAL * vol_max
+    h = min(dr, dz)
+    gamma_max = 1.0
+    while t < t_stop * (1.0 - 1e-12):
+        if n_rec >= rec_t.shape[0]:
+            return m, M, t, dt, n_rec, 1, F_r, F_z, gamma, flowing
+        # candidate step: the smallest of the a-priori bounds, growing at most 2x per step
+        limit = APEX
+        bound = dt_apex
+        if max_step < bound:
+            limit, bound = MAX_STEP, max_step
+        if segregating:
+            sb = segregation_step_bound(D, S, P, d, gamma_max, h, scaled, 0.4)
+            if sb < bound:
+                limit, bound = SEGREGATION, sb
+        dt = min(bound, 2.0 * dt)
+        if t_stop - t <= dt:
+            dt = t_stop - t
+            limit = END
+        compositions_into(m, M, c, has)     # of the state at t: the same for every attempt
+        ok = False
+        for attempt in range(60):
+            t_new = t + dt
+            if t_new <= t:                  # the step fell below the round-off of t: no progress
+                break
+            apex = crater_apex(t_new, flow_rate, end_vacated, vacated_table, apex_table)
+            M_new = material_at(apex, full, apex_lo, apex_hi, table)
+            S_total, rows, target, weights = kinematic_state(M, M_new, dt, t_new, tc, channel_cell,
+                                                             outlet_area, full, volume, loss, flowing,
+                                                             apex, z_faces)
+            face_openings(tc_face, t_new, M_new, channel_cell, opening)
+            F_r, F_z = channel_fluxes(S_total, target, weights, opening, r_faces, z_faces, outlet_area, B, z_virtual)
+            out = outflow_rate(F_r, F_z)
+            courant = 0.0
+            for j in range(n_z):
+                for i in range(n_r):
+                    if out[j, i] > 0.0:
+                        courant = max(courant, out[j, i] * dt / M[j, i])
+            if courant > cfl:
+                dt *= 0.9 * cfl / courant
+                limit = COURANT
+                continue
+            if segregating:
+                for j in range(n_z):
+                    for i in range(n_r):
+                        active[j, i] = (flowing[j, i] and M[j, i] > min_material
+                                        and M_new[j, i] > min_material)
+                gamma = strain_rate(F_r, F_z, area_r, area_z, r_centers, dr, dz, flowing)
+                gamma_max = max(gamma.max(), 1.0)
+                segregation_fluxes_into(c, gamma, active, area_r, area_z, dr, dz, D, S, P, d, scaled,
+                                        J_r, J_z, lng)
+            species_step_into(m, c, has, loss, F_r, F_z, J_r, J_z, target, weights, dt, rows,
+                              c_r, c_z, m_try, out_k, arrivals)
+            bad = False
+            for k in range(n_k):
+                for j in range(rows):
+                    for i in range(n_r):
+                        if not (m_try[k, j, i] >= -positivity_tol * vol_max):   # also catches NaN
+                            bad = True
+            if not bad:
+                ok = True
+                break
+            dt *= 0.5
+            limit = POSITIVITY
+        if not ok:
+            return m, M, t, dt, n_rec, 2, F_r, F_z, gamma, flowing
+        m, m_try = m_try, m
+        M = M_new
+        t = t_new
+        rec_t[n_rec] = t
+        rec_out[n_rec] = out_k
+        rec_limit[n_rec] = limit
+        n_rec += 1
+    return m, M, t, dt, n_rec, 0, F_r, F_z, gamma, flowing
