@@ -14,13 +14,23 @@ CORES  ?= $(shell nproc)
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 PYTHON ?= python3
 
-.PHONY: all test install liggghts continuum clean-results
+.PHONY: all test test-nojit install liggghts continuum clean-results
 
 all: install
 	$(BIN)/snakemake --profile profiles/local --cores $(CORES) all
 
 test: install $(TEST_STAMP)
 	$(BIN)/pytest -m "not slow"
+
+# The kernels' unit tests with numba's JIT off (common.jit.njit honours NUMBA_DISABLE_JIT): the
+# kernels run as plain Python, so a debugger or a coverage tool sees inside them. Only unit tests
+# that stay fast without compilation (a scene run would take minutes).
+KERNEL_TESTS := tests/continuum/test_advection.py tests/continuum/test_flowing_fraction.py \
+	tests/continuum/test_viscosity.py tests/continuum/test_geometry_grid.py \
+	tests/continuum/test_momentum_transport.py tests/continuum/test_stress_at_rest.py \
+	tests/coefficients/test_coefficients_numerics.py
+test-nojit: install $(TEST_STAMP)
+	NUMBA_DISABLE_JIT=1 $(BIN)/pytest -m "not slow" $(KERNEL_TESTS)
 
 continuum: install
 	$(BIN)/snakemake --profile profiles/local --cores $(CORES) continuum

@@ -92,33 +92,14 @@ the grid full; where the flow lifts the surface (the stagnant annulus creeps, th
 bulges at the channel edge) that material would leave through the open top. `mesh.headroom_cells`
 rows of air above the domain (same dz, wall extended) keep it inside.
 
-Scene 6.1 (cases/consistency_6_1.yaml, 14 x 40 + 4 air rows, 304 s at the 1e-3 s cap; numbers
-in results/benchmarks/flow_scene_6_1.json, the README's table):
-* Outlet solids rate: Q to 2e-11 from the channel reaching the surface until the stagnant-zone
-  model's crater apex reaches the outlet plane (268.8 s of its 276.2 s end: no material left
-  above the orifice); it leaves Q +-1% at 270.0 s, when the outlet rings dilute (speed-up at its
-  bound 2) and the last material slides in from beside a 1.4-ring-wide orifice. Without the
-  avalanche (momentum.avalanche = false) it left Q at 228.7 s and fell to 0.66-0.84 Q: the
-  momentum crater grew steeper than the repose angle near the outlet, a diluted axis column
-  joined the crater's air to the outlet, and air in that column (mu ~ 0.1-1 Pa s) is far less
-  viscous than the material around the channel base (10^2-10^3.4 Pa s), so the outlet drew air
-  rather than solids from the slopes. With the avalanche donors restricted to flowing cells the
-  rate held only to 256.7 s; hence donors are all but the dead zone. End of discharge (rate
-  below Q / 2) 275.7 s, -0.17% of the model's; the paper's 250 s corresponds to 1.08e-3 m^3/s
-  with the scene's dischargeable volume (0.2707 m^3), not Table 1's 0.98e-3.
-* Stagnant speed (cells holding material whose flowing fraction is 0): 6.0e-4 of the outlet
-  speed at most, sampled every 250 or every 25 steps (flow_scene_6_1_fine25.json), at 4.0 s,
-  in a band cell right after a ring crosses T_c; outside the band below 5.5e-4.
-* Width at 0.47 m (speed above 1e-3 of the outlet speed, air counting as inside): max error
-  8.3% at 155 s while the crater comes down through 0.47 m, 7.1% right after the channel
-  opens, within 4.7% from 10 to 140 s, mean 2.0% for t <= 160 s. A partly flowing cell's
-  corners take its quarters' viscosities (`momentum.MomentumSolver._corner_viscosity`), so a
-  ring whose centre the boundary has not reached creeps with the stagnant material (with
-  whole-cell corners it moved at just above the threshold: 10.9% at 3.75 s); what is left is
-  one speed sample per ring: the 1e-3 crossing between a flowing ring and a stagnant one lands
-  next to the stagnant ring's centre. The flowing region of the viscosity (the material's
-  sub-cell fraction) is within 0.8% of the model's; the Courant-limited step on the 2x mesh
-  gives 3.3%, 4x 1.7%.
+What this closure gives on scene 6.1 against the stagnant-zone model (outlet rate held at Q,
+end of discharge, stagnant speed, width of the flowing zone at 0.47 m, with and without the
+avalanche): results/benchmarks/flow_scene_6_1.json, written by benchmarks/flow_scene_6_1.py, and
+docs/validation.md. Why the avalanche donors are all cells but the dead zone: without the
+avalanche, or with donors restricted to flowing cells, the momentum crater grew steeper than the
+repose angle near the outlet, a diluted axis column joined the crater's air to the outlet, and
+the outlet drew the (far less viscous) air rather than solids from the slopes: the rate left Q
+well before the end of discharge.
 
 Failure: a diverging momentum solve (NaN, phi out of bounds, a growing linear residual, a flux
 imbalance) or a species volume below its round-off bound after the transport (`negative_species`:

@@ -15,7 +15,7 @@ columns), D Z = 0 and Z^T G = (D Z)^T = 0, so the pressure drops out:
 This is the null-space method for saddle-point systems; it is exact, not a splitting (the
 coupled solution satisfies it, and Z^T K Z is non-singular where K's symmetric part is
 positive definite: mass and viscous terms, diagonally dominant), so the velocities equal the
-coupled LU's to round-off (tests/continuum/test_momentum_nullspace.py). Why: the reduced
+coupled LU's to round-off (tests/continuum/test_momentum_linear_solver.py). Why: the reduced
 matrix has one unknown per free node instead of three per cell (6.3's mesh: 1.4e3 against 3.3e3
 unknowns, half-band 34 against 53) and is symmetric positive definite (K is: mass and viscous
 terms, `momentum.kernels.assemble`), so a band Cholesky factorises it (6.3: 0.64 ms, against
