@@ -9,17 +9,20 @@ its progress stage by stage on stderr: reading each trajectory, the Green-Kubo i
 species, the direct shear-segregation and percolation checks, the cost curve, the file, the
 figures (a bar on a terminal, a line per stage in a log, nothing with --quiet). At the end a
 summary of the coefficients, the cross-checks and the warnings goes to stdout.
+
+Exit status: 0 done; 2 a trajectory that is missing, empty, truncated, not HDF5, corrupted or
+holds NaN values (one line on stderr naming the file and the problem,
+`dem.trajectory.TrajectoryError`); 1 another error of the analysis.
 """
 
 import argparse
 import logging
 import sys
 import time
-from pathlib import Path
 
 from coefficients import analysis, run
 from common.progress import ProgressBar
-from dem.trajectory import read_trajectory, trajectory_frames
+from dem.trajectory import TrajectoryError, read_trajectory, trajectory_frames
 
 
 class StageBar:
@@ -108,13 +111,18 @@ def main(argv=None):
     a = p.parse_args(argv)
     # the warnings are in the closing summary; log only errors, which would break a bar's line
     logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(message)s")
-    for path in (a.trajectory, a.shear_gradient, a.gravity):
-        if path and not Path(path).is_file():
-            print(f"coefficients: trajectory {path} does not exist", file=sys.stderr)
-            return 2
     t0 = time.perf_counter()
-    first = read_trajectory(a.trajectory, frames=slice(0, 1))
-    info = {"n_particles": first.n_particles, "n_frames": trajectory_frames(a.trajectory)}
+    try:
+        # every file opened and its layout checked before any work (a truncated or foreign file
+        # fails here); NaN values are found as each is read in full
+        for path in (a.shear_gradient, a.gravity):
+            if path:
+                trajectory_frames(path)
+        first = read_trajectory(a.trajectory, frames=slice(0, 1))
+        info = {"n_particles": first.n_particles, "n_frames": trajectory_frames(a.trajectory)}
+    except TrajectoryError as err:
+        print(f"coefficients: {err}", file=sys.stderr)
+        return 2
     plan = run.planned_stages(first.parameters["species_names"], bool(a.shear_gradient),
                               bool(a.gravity), not a.no_cost, bool(a.figures))
     stages = StageCounter(None if a.quiet else StageBar(a.material), plan)
@@ -122,6 +130,11 @@ def main(argv=None):
         doc = run.compute_coefficients(a.material, a.trajectory, a.output, a.figures,
                                        a.shear_gradient, a.gravity, a.blocks,
                                        with_cost=not a.no_cost, progress=stages)
+    except TrajectoryError as err:
+        if stages.bar and stages.bar.tty:
+            sys.stderr.write("\n")
+        print(f"coefficients: {err}", file=sys.stderr)
+        return 2
     except (ValueError, OSError) as err:
         if stages.bar and stages.bar.tty:
             sys.stderr.write("\n")

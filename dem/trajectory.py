@@ -33,9 +33,18 @@ of both species by less than 4e-8 relative, against block standard errors of 3-7
 
 Geometry convention: flow along x, velocity gradient along z (walls normal to z), periodic in x, y.
 Only mobile particles are stored (wall particles are not).
+
+Reading checks the file (`read_trajectory`, `trajectory_frames`): a file that is empty, truncated
+(an interrupted copy), not HDF5, corrupted inside (a compressed chunk that fails to decode), missing
+a dataset of the layout above, with inconsistent shapes, with a NaN or infinite position,
+velocity, time or diameter, with times that do not increase, or with species indices outside
+`species_names` raises TrajectoryError, whose message names the file and the problem (one line,
+no HDF5 traceback).
 """
 
+import re
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -99,30 +108,138 @@ def write_trajectory(path, traj, creator="coreflow-segregation dem"):
             params.attrs[key] = value
 
 
+class TrajectoryError(ValueError):
+    """A trajectory file that cannot be used; the message names the file and the problem."""
+
+
+DATASETS = ("particles/all/position/value", "particles/all/position/time",
+            "particles/all/position/step", "particles/all/velocity/value",
+            "particles/all/species", "particles/all/diameter", "particles/all/box/edges")
+
+
+def _open(path):
+    """The HDF5 file, or TrajectoryError saying why it cannot be opened."""
+    path = Path(path)
+    if not path.is_file():
+        raise TrajectoryError(f"trajectory {path} does not exist")
+    size = path.stat().st_size
+    if size == 0:
+        raise TrajectoryError(f"trajectory {path}: the file is empty (0 bytes)")
+    try:
+        return h5py.File(path, "r")
+    except OSError as err:
+        text = str(err)
+        found = re.search(r"eof = (\d+).*stored_eof = (\d+)", text)
+        if found:
+            reason = (f"truncated: {found.group(1)} of its {found.group(2)} bytes are there "
+                      "(an interrupted write or copy); rerun the DEM stage or copy it again")
+        elif "signature not found" in text:
+            reason = f"not an HDF5 file ({size} bytes without the HDF5 signature)"
+        else:
+            reason = f"not a readable HDF5 file ({text})"
+        raise TrajectoryError(f"trajectory {path}: {reason}") from None
+
+
+def _structure(path, f):
+    """Check the layout and the shapes; returns (n_frames, n_particles)."""
+    missing = [name for name in DATASETS if name not in f]
+    if missing or "parameters" not in f:
+        what = ", ".join(missing + ([] if "parameters" in f else ["parameters"]))
+        raise TrajectoryError(f"trajectory {path}: missing {what} (not a trajectory written by "
+                              "dem.trajectory.write_trajectory)")
+    part = f["particles/all"]
+    shape = part["position/value"].shape
+    if len(shape) != 3 or shape[2] != 3 or shape[0] < 1 or shape[1] < 1:
+        raise TrajectoryError(f"trajectory {path}: particles/all/position/value has shape {shape}, "
+                              "expected (n_frames >= 1, n_particles >= 1, 3)")
+    n_frames, n = shape[0], shape[1]
+    expected = {"position/time": (n_frames,), "position/step": (n_frames,),
+                "velocity/value": shape, "species": (n,), "diameter": (n,), "box/edges": (3,)}
+    for name, want in expected.items():
+        if part[name].shape != want:
+            raise TrajectoryError(f"trajectory {path}: particles/all/{name} has shape "
+                                  f"{part[name].shape}, expected {want} (position/value is {shape})")
+    if "species_names" not in f["parameters"].attrs:
+        raise TrajectoryError(f"trajectory {path}: parameters has no species_names")
+    return n_frames, n
+
+
+def _check_values(path, traj):
+    """NaN or infinite values, times that do not increase, species outside the named ones."""
+    for name, data in (("position/value", traj.position), ("velocity/value", traj.velocity),
+                       ("position/time", traj.time), ("diameter", traj.diameter),
+                       ("box/edges", traj.box_edges)):
+        bad = ~np.isfinite(data)
+        if bad.any():
+            first = np.argwhere(bad)[0]
+            where = (f" (first at frame {first[0]}, particle {first[1]})" if data.ndim == 3
+                     else f" (first at index {first[0]})")
+            raise TrajectoryError(f"trajectory {path}: particles/all/{name} holds "
+                                  f"{int(bad.sum())} NaN or infinite values{where}")
+    if traj.time.size > 1 and not np.all(np.diff(traj.time) > 0):
+        raise TrajectoryError(f"trajectory {path}: particles/all/position/time does not increase")
+    if not np.all(traj.diameter > 0):
+        raise TrajectoryError(f"trajectory {path}: particles/all/diameter has values <= 0 m")
+    names = traj.parameters["species_names"]
+    n_species = len(names) if isinstance(names, list) else 1
+    if traj.species.size and (traj.species.min() < 0 or traj.species.max() >= n_species):
+        raise TrajectoryError(f"trajectory {path}: particles/all/species holds indices "
+                              f"{int(traj.species.min())}..{int(traj.species.max())}, but "
+                              f"species_names has {n_species} ({names})")
+    diameters = traj.parameters.get("species_diameters_m")
+    if diameters is not None and not np.all(np.isfinite(np.asarray(diameters, dtype=float))):
+        raise TrajectoryError(f"trajectory {path}: parameters species_diameters_m = "
+                              f"{list(diameters)} is not finite")
+
+
+def _corrupted(path, err):
+    return TrajectoryError(f"trajectory {path}: corrupted, it cannot be read "
+                           f"({type(err).__name__}: {err})")
+
+
 def trajectory_frames(path):
-    """Number of frames in a trajectory file, without reading them."""
-    with h5py.File(path, "r") as f:
-        return int(f["particles/all/position/time"].shape[0])
+    """Number of frames in a trajectory file, without reading them (TrajectoryError if the file
+    cannot be opened or is not laid out as a trajectory)."""
+    with _open(path) as f:
+        try:
+            return _structure(path, f)[0]
+        except TrajectoryError:
+            raise
+        except (OSError, KeyError, RuntimeError, ValueError) as err:   # damaged metadata
+            raise _corrupted(path, err) from None
 
 
 def read_trajectory(path, frames=slice(None)):
-    """Read a trajectory file written by `write_trajectory`. `frames` selects a range of frames."""
-    with h5py.File(path, "r") as f:
-        part = f["particles/all"]
-        params = {}
-        for key, value in f["parameters"].attrs.items():
-            if isinstance(value, np.ndarray) and value.dtype.kind in "SO":
-                value = [v.decode() if isinstance(v, bytes) else str(v) for v in value]
-            elif isinstance(value, bytes):
-                value = value.decode()
-            params[key] = value
-        return Trajectory(
-            time=part["position/time"][frames],
-            step=part["position/step"][frames],
-            position=part["position/value"][frames].astype(np.float64),
-            velocity=part["velocity/value"][frames].astype(np.float64),
-            species=part["species"][()],
-            diameter=part["diameter"][()],
-            box_edges=part["box/edges"][()],
-            parameters=params,
-        )
+    """Read a trajectory file written by `write_trajectory`. `frames` selects a range of frames.
+    Raises TrajectoryError naming the file and the problem (see the module docstring)."""
+    with _open(path) as f:
+        try:
+            traj = _read(path, f, frames)
+        except TrajectoryError:
+            raise
+        except (OSError, KeyError, RuntimeError, ValueError) as err:   # e.g. a chunk that fails to decode
+            raise _corrupted(path, err) from None
+    _check_values(path, traj)
+    return traj
+
+
+def _read(path, f, frames):
+    _structure(path, f)
+    part = f["particles/all"]
+    params = {}
+    for key, value in f["parameters"].attrs.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind in "SO":
+            value = [v.decode() if isinstance(v, bytes) else str(v) for v in value]
+        elif isinstance(value, bytes):
+            value = value.decode()
+        params[key] = value
+    return Trajectory(
+        time=part["position/time"][frames],
+        step=part["position/step"][frames],
+        position=part["position/value"][frames].astype(np.float64),
+        velocity=part["velocity/value"][frames].astype(np.float64),
+        species=part["species"][()],
+        diameter=part["diameter"][()],
+        box_edges=part["box/edges"][()],
+        parameters=params,
+    )
