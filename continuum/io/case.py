@@ -19,97 +19,17 @@ import numpy as np
 import yaml
 
 from common import yaml12
+from common.fields import fail, merge
 from continuum.errors import CaseError
 from continuum.hopper.geometry import FillSurface, Hopper
-from continuum.io.schema import REQUIRED, SCHEMA, Field
+from continuum.io.schema import SCHEMA
 from continuum.stagnant.model import free_fall_flow_rate, number_mean_diameter
 
 FRACTION_SUM_TOLERANCE = 1e-6
 
 
 def _fail(source, path, value, expected):
-    raise CaseError(f"{source}: {path} = {value!r} is not allowed: {expected}")
-
-
-def _in_range(x, f):
-    lo_ok = f.low is None or (x >= f.low if f.bounds[0] == "[" else x > f.low)
-    hi_ok = f.high is None or (x <= f.high if f.bounds[1] == "]" else x < f.high)
-    return lo_ok and hi_ok
-
-
-def _is_number(x):
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _check_value(source, path, value, f: Field):
-    if value is None:
-        if f.nullable:
-            return None
-        _fail(source, path, value, f"a value is required ({f.doc})")
-    kind = f.kind
-    unit = "" if f.unit == "-" else f" {f.unit}"
-    if kind == "str":
-        if not isinstance(value, str):
-            _fail(source, path, value, "a string")
-        return value
-    if kind == "bool":
-        if not isinstance(value, bool):
-            _fail(source, path, value, "true or false")
-        return value
-    if kind == "choice":
-        if value not in f.choices:
-            _fail(source, path, value, f.range_text())
-        return value
-    if kind in ("float", "int"):
-        if kind == "int" and not (isinstance(value, int) and not isinstance(value, bool)):
-            _fail(source, path, value, f"an integer in {f.range_text()}")
-        if not _is_number(value):
-            _fail(source, path, value, f"a number in {f.range_text()}{unit}")
-        if not _in_range(value, f):
-            _fail(source, path, value, f"must lie in {f.range_text()}{unit}")
-        return float(value) if kind == "float" else int(value)
-    if kind == "strs":
-        if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
-            _fail(source, path, value, "a non-empty list of names")
-        if len(set(value)) != len(value):
-            _fail(source, path, value, "names must be unique")
-        return list(value)
-    if kind == "floats":
-        if not isinstance(value, list) or not value or not all(_is_number(v) for v in value):
-            _fail(source, path, value, f"a non-empty list of numbers in {f.range_text()}{unit}")
-        for k, v in enumerate(value):
-            if not _in_range(v, f):
-                _fail(source, f"{path}[{k}]", v, f"must lie in {f.range_text()}{unit}")
-        return [float(v) for v in value]
-    if kind == "float_lists":
-        if not isinstance(value, list) or not value:
-            _fail(source, path, value, "a non-empty list of lists of numbers")
-        sub = Field("floats", f.unit, None, f.doc, f.low, f.high, f.bounds)
-        return [_check_value(source, f"{path}[{k}]", v, sub) for k, v in enumerate(value)]
-    raise AssertionError(f"unknown schema kind {kind}")
-
-
-def _merge(source, raw, schema, prefix=""):
-    if not isinstance(raw, dict):
-        _fail(source, prefix.rstrip(".") or "<file>", raw, "a mapping of keys to values")
-    unknown = sorted(set(raw) - set(schema))
-    if unknown:
-        key = unknown[0]
-        _fail(source, prefix + key, raw[key], "unknown key; allowed keys here: " + ", ".join(schema))
-    merged = {}
-    for key, f in schema.items():
-        path = prefix + key
-        if isinstance(f, dict):
-            merged[key] = _merge(source, raw.get(key, {}), f, path + ".")
-            continue
-        if key not in raw:
-            if f.default is REQUIRED:
-                raise CaseError(f"{source}: missing required key {path} ({f.doc} Unit: {f.unit}; "
-                                f"allowed: {f.range_text()})")
-            merged[key] = f.default
-            continue
-        merged[key] = _check_value(source, path, raw[key], f)
-    return merged
+    fail(source, path, value, expected, CaseError)
 
 
 def _check_fractions(source, path, fractions, n_species):
@@ -179,7 +99,7 @@ def _cross_checks(source, p):
 def validate_case(raw, source="<case>"):
     """Merge `raw` (a dict from a scene file) over the schema defaults and validate it.
     Returns the merged parameters; raises CaseError on the first problem."""
-    merged = _merge(source, raw, SCHEMA)
+    merged = merge(source, raw, SCHEMA, error=CaseError)
     _cross_checks(source, merged)
     return merged
 

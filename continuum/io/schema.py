@@ -1,37 +1,13 @@
 """Schema of a scene file (cases/<scene>.yaml): every key with its type, unit, default, allowed
-range and meaning. `continuum.io.case.load_case` validates a scene against it before any work.
+range and meaning. `continuum.io.case.load_case` validates a scene against it before any work,
+with the one field validator of every input file (`common.fields`: `Field`, `REQUIRED`, `merge`).
 
-Each entry is Field(kind, unit, default, low, high, doc) or a choice list. REQUIRED marks keys
-without a default. Ranges are open `(` or closed `[` as written in `bounds`. Units are SI; angles
-in degrees in the file (converted to radians by the loader).
+Each entry is Field(kind, unit, default, doc, low, high, bounds) or a choice list. REQUIRED marks
+keys without a default. Ranges are open `(` or closed `[` as written in `bounds`. Units are SI;
+angles in degrees in the file (converted to radians by the loader).
 """
 
-from dataclasses import dataclass
-
-REQUIRED = object()
-
-
-@dataclass(frozen=True)
-class Field:
-    kind: str              # "float", "int", "str", "bool", "floats", "strs", "float_lists", "choice"
-    unit: str
-    default: object
-    doc: str
-    low: float = None
-    high: float = None
-    bounds: str = "()"     # "()" open, "[]" closed, "[)" or "(]"
-    choices: tuple = ()
-    nullable: bool = False
-
-    def range_text(self):
-        if self.kind == "choice":
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.low is None and self.high is None:
-            return "any"
-        lo = "-inf" if self.low is None else repr(self.low)
-        hi = "inf" if self.high is None else repr(self.high)
-        return f"{self.bounds[0]}{lo}, {hi}{self.bounds[1]}"
-
+from common.fields import REQUIRED, Field
 
 F = Field
 SCHEMA = {

@@ -10,7 +10,8 @@ import yaml
 
 from continuum.errors import CaseError
 from continuum.io.case import case_files, load_case, validate_case
-from continuum.io.schema import REQUIRED, SCHEMA
+from common.fields import REQUIRED
+from continuum.io.schema import SCHEMA
 from tests.conftest import REPO, SCENES, scene_path
 
 
@@ -47,12 +48,60 @@ def broken(edit, name="flat_binary_6_2"):
 
 def test_missing_key():
     msg = broken(lambda r: r["geometry"].pop("outlet_diameter_m"))
-    assert "geometry.outlet_diameter_m" in msg and "missing" in msg
+    assert msg == ("test.yaml: geometry.outlet_diameter_m is missing: required, a number in "
+                   "(0.0, 100.0] m (Diameter of the central circular outlet.)")
 
 
 def test_unknown_key():
     msg = broken(lambda r: r["geometry"].update(outlet_radius_m=0.03))
-    assert "geometry.outlet_radius_m" in msg and "unknown key" in msg and "outlet_diameter_m" in msg
+    assert msg.startswith("test.yaml: geometry.outlet_radius_m = 0.03 is not allowed: unknown "
+                          "key; allowed keys here: cylinder_height_m, cylinder_diameter_m")
+
+
+def test_the_message_format_of_material_files():
+    """One format for scene and material files (common.fields): <file>: <path> = <value> is not
+    allowed: <what is allowed, with unit>."""
+    msg = broken(lambda r: r["geometry"].update(outlet_diameter_m=-0.075))
+    assert msg == "test.yaml: geometry.outlet_diameter_m = -0.075 is not allowed: a number in (0.0, 100.0] m"
+    msg = broken(lambda r: r["mesh"].update(n_r=14.5))
+    assert msg == "test.yaml: mesh.n_r = 14.5 is not allowed: an integer in [2, 4000]"
+
+
+def test_a_quoted_number_is_text_as_in_a_material_file():
+    msg = broken(lambda r: r["discharge"].update(flow_rate_m3_s="3e-3"))
+    assert msg == ("test.yaml: discharge.flow_rate_m3_s = '3e-3' is not allowed: a number in "
+                   "(0.0, 10.0] m3 s-1, or null")
+    msg = broken(lambda r: r.update(material=5))
+    assert msg == "test.yaml: material = 5 is not allowed: a string"
+
+
+def test_every_float_spelling_in_a_scene_file(tmp_path):
+    """YAML 1.1 (PyYAML) reads 3e-3 as text; scene files are read as YAML 1.2 (common.yaml12)."""
+    text = scene_path("flat_binary_6_2").read_text()
+    for spelling in ("3e-3", "3E-3", "3.0e-3", "0.3e-2", "30e-4", ".003"):
+        path = tmp_path / "s.yaml"
+        path.write_text(text.replace("flow_rate_m3_s: 2.8e-3", f"flow_rate_m3_s: {spelling}"))
+        assert load_case(path).flow_rate == pytest.approx(0.003, rel=1e-15), spelling
+
+
+def test_every_float_spelling_on_the_command_line(capsys):
+    from continuum.__main__ import main
+    assert main(["check", str(scene_path("flat_binary_6_2")),
+                 "--set", "discharge.flow_rate_m3_s=3e-3", "--set", "time.max_step_s=1e-2"]) == 0
+    params = yaml.safe_load(capsys.readouterr().out)
+    assert params["discharge"]["flow_rate_m3_s"] == 0.003
+    assert params["time"]["max_step_s"] == 0.01
+
+
+@pytest.mark.parametrize("command", ["check", "run"])
+def test_set_without_equals_says_key_value_is_expected(tmp_path, command):
+    proc = subprocess.run([sys.executable, "-m", "continuum", command, str(scene_path("flat_binary_6_2")),
+                           "--set", "foo"], cwd=tmp_path, capture_output=True, text=True,
+                          env={**__import__("os").environ, "PYTHONPATH": str(REPO)})
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error: --set 'foo': expected KEY=VALUE")
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("value", [0.0, -0.5])

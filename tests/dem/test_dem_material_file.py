@@ -33,54 +33,81 @@ def test_paper_values():
     assert load_material(MATERIALS / "polypropylene.yaml")["solid_density_kg_m3"] == 900.0
 
 
-def _broken(tmp_path, edit):
+def _broken(tmp_path, edit, text=None):
+    """The message of a broken copy of lytag_binary.yaml (`edit` of its data, or `text`)."""
     data = yaml.safe_load((MATERIALS / "lytag_binary.yaml").read_text())
     edit(data)
     path = tmp_path / "broken.yaml"
-    path.write_text(yaml.safe_dump(data))
+    path.write_text(text if text is not None else yaml.safe_dump(data))
     with pytest.raises(MaterialError) as err:
         load_material(path)
-    return str(err.value)
+    msg = str(err.value)
+    assert msg.startswith(f"{path}: "), msg          # every message names the file first
+    return msg.removeprefix(f"{path}: ")
 
 
 def test_unknown_key_names_the_key(tmp_path):
     msg = _broken(tmp_path, lambda d: d.update(youngs_modulus=1e6))
-    assert "youngs_modulus: unknown key" in msg and "youngs_modulus_Pa" in msg
+    assert msg.startswith("youngs_modulus = 1000000.0 is not allowed: unknown key; allowed keys "
+                          "here: name, description, solid_density_kg_m3, youngs_modulus_Pa")
 
 
 def test_unknown_condition_key(tmp_path):
     msg = _broken(tmp_path, lambda d: d["conditions"].update(shear_rate=3.0))
-    assert "conditions.shear_rate: unknown key" in msg
+    assert msg.startswith("conditions.shear_rate = 3.0 is not allowed: unknown key")
 
 
 def test_missing_key(tmp_path):
     msg = _broken(tmp_path, lambda d: d.pop("friction"))
-    assert "friction: missing" in msg
+    assert msg == ("friction is missing: required, a number in [0.0, 2.0] "
+                   "(sliding (Coulomb) friction coefficient)")
+
+
+def test_missing_species_key(tmp_path):
+    msg = _broken(tmp_path, lambda d: d["species"][0].pop("diameter_m"))
+    assert msg.startswith("species[0].diameter_m is missing: required, a number in [1e-05, 0.1] m")
 
 
 def test_negative_diameter_names_field_value_and_range(tmp_path):
     msg = _broken(tmp_path, lambda d: d["species"][1].update(diameter_m=-2.6e-3))
-    assert "species[1].diameter_m = -0.0026" in msg and "[1e-05, 0.1] m" in msg
+    assert msg == "species[1].diameter_m = -0.0026 is not allowed: a number in [1e-05, 0.1] m"
 
 
 def test_fractions_not_summing_to_one(tmp_path):
     msg = _broken(tmp_path, lambda d: d["species"][0].update(weight_fraction=0.5))
-    assert "weight_fraction sum = 1.1" in msg and "must be 1" in msg
+    assert msg == ("species[*].weight_fraction = [0.5, 0.6] is not allowed: weight fractions "
+                   "that sum to 1 within 1e-06 (these sum to 1.1)")
 
 
 def test_wrong_type(tmp_path):
     msg = _broken(tmp_path, lambda d: d["conditions"].update(particle_count="many"))
-    assert "conditions.particle_count = 'many': must be of type int" in msg
+    assert msg == "conditions.particle_count = 'many' is not allowed: an integer in [50, 10000000]"
+
+
+def test_a_quoted_number_is_text_as_in_a_scene_file(tmp_path):
+    """Strings are handled as in scene files: a quoted number is text, refused for a number."""
+    text = (MATERIALS / "lytag_binary.yaml").read_text().replace(
+        "youngs_modulus_Pa: 5.0e6", 'youngs_modulus_Pa: "5.0e6"')
+    msg = _broken(tmp_path, lambda d: None, text)
+    assert msg == ("youngs_modulus_Pa = '5.0e6' is not allowed: a number in "
+                   "[100000.0, 1000000000000.0] Pa")
+
+
+def test_empty_species_list(tmp_path):
+    msg = _broken(tmp_path, lambda d: d.update(species=[]))
+    assert msg == ("species = [] is not allowed: a non-empty list of mappings with the keys "
+                   "name, diameter_m, weight_fraction")
 
 
 def test_seed_must_be_prime(tmp_path):
     msg = _broken(tmp_path, lambda d: d["conditions"].update(seed=10011))  # 10011 = 3 * 47 * 71
-    assert "conditions.seed = 10011" in msg and "prime" in msg
+    assert msg == "conditions.seed = 10011 is not allowed: a prime above 10000"
 
 
 def test_duplicate_species_names(tmp_path):
     msg = _broken(tmp_path, lambda d: d["species"][1].update(name="coarse"))
-    assert "must be unique" in msg
+    assert msg == ("species[*].name = ['coarse', 'coarse'] is not allowed: unique names, one "
+                   "per size class")
 
 
 def test_yaml_exponent_without_sign_is_a_number(tmp_path):
