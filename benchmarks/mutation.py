@@ -241,7 +241,8 @@ def markdown(rows, env, baseline_s, load, rev, commit):
          f"{env['numpy']}, numba {env['numba']}."),
         "",
         (f"**Kill rate {killed} / {killed + survived} = {rate:.0%}** "
-         f"(the {len(issue)} mutants of issue 17, item 8: {issue_killed} killed). "
+         f"(of the {len(issue)} mutants that make the changes listed in issue 17, item 8: "
+         f"{issue_killed} killed). "
          f"Timeouts: {sum(r['outcome'] == 'timeout' for r in rows)}, errors: "
          f"{sum(r['outcome'] == 'error' for r in rows)}. Baseline (all test lists, unmutated): "
          f"passed in {baseline_s:.0f} s."),
