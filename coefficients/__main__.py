@@ -65,7 +65,10 @@ def _pm(entry, fmt=".3g"):
 def closing_summary(doc, out, info, wall_time, figure_dir=None):
     """The coefficient file's headline content, as text."""
     cond = doc.get("dem_conditions", {})
-    lines = [f"coefficients {doc['material']}: {out} ({'usable' if doc.get('usable') else 'NOT usable'})"]
+    state = "usable" if doc.get("usable") else "NOT usable"
+    if doc.get("dem_size") == "quick":
+        state += "; quick-size DEM cells: not converged"
+    lines = [f"coefficients {doc['material']}: {out} ({state})"]
     if info:
         lines.append(f"  shear cell              {info['n_particles']} grains, {info['n_frames']} frames, "
                      f"core shear rate {cond.get('shear_rate_s', float('nan')):.2f} 1/s, "

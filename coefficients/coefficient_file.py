@@ -3,7 +3,13 @@
 Layout (all values SI; the "units" block names them; {"value", "stderr"} pairs throughout):
 
     material, material_sha256, trajectory_sha256, method = "green-kubo",
-    usable          false if any species' Green-Kubo integral did not plateau (see warnings)
+    usable          false if any species' Green-Kubo integral did not plateau (see warnings):
+                    the values are withheld, a scene refuses the file
+    dem_size        "default" | "quick" | null: the size of the DEM cells measured ("quick" if
+                    any of the cells was quick; null when the trajectories do not record it,
+                    e.g. synthetic ones). Quick cells test the machinery and do not give
+                    converged coefficients (dem/deck.py, SIZES): such a file says so in its
+                    warnings, and a scene that uses it warns (continuum.species.coefficients)
     warnings        list of strings
     cutoff          {rule, n_sigma, rel_tol, n_blocks, values_s: {species: cutoff time or null}}
     dem_conditions  {shear_rate_s (fitted here from the core profile, used for the scaling),
@@ -143,8 +149,23 @@ def _statement(gk, dm, ok):
             f"{dm['value']:.3g} +- {dm['stderr']:.2g} m2/s; {n:.1f} combined stderr apart; {sign}")
 
 
+QUICK_WARNING = ("measured on quick-size DEM cells (dem_size: quick): they test the machinery "
+                 "and do not give converged coefficients; rerun the DEM stage with dem_size: "
+                 "default for coefficients to use in scenes")
+
+
+def dem_size_of(parameters_list):
+    """The DEM size of a set of cells from their trajectory parameters: "quick" if any is quick,
+    else the size they record, None when none records it."""
+    sizes = [p.get("size") for p in parameters_list if p is not None]
+    if "quick" in sizes:
+        return "quick"
+    recorded = [str(s) for s in sizes if s is not None]
+    return recorded[0] if recorded else None
+
+
 def build_document(material, material_sha256, trajectory_sha256, traj_parameters, result,
-                   checks, cost=None, extra_hashes=None):
+                   checks, cost=None, extra_hashes=None, dem_size=None):
     names = result["names"]
     rate = result["profile"].shear_rate
     species = {n: species_entry(n, result["species"][n], result["diameters"][n], rate, result["d_bar"])
@@ -155,10 +176,13 @@ def build_document(material, material_sha256, trajectory_sha256, traj_parameters
     for label in ("shear_segregation", "percolation"):
         for n in checks.get(label, {}).get("disagree", []):
             warnings.append(f"{n}: Green-Kubo {label} disagrees with the direct measurement")
+    if dem_size == "quick":
+        warnings.append(QUICK_WARNING)
     return {
         "material": material, "material_sha256": material_sha256,
         "trajectory_sha256": trajectory_sha256, "trajectory_sha256_cross_checks": extra_hashes or {},
         "method": "green-kubo", "usable": all(species[n]["plateau_reached"] for n in names),
+        "dem_size": dem_size,
         "warnings": warnings,
         "cutoff": {"rule": CUTOFF_RULE, "n_sigma": greenkubo.N_SIGMA, "rel_tol": greenkubo.REL_TOL,
                    "n_blocks": int(result["blocks"][names[0]].vacf.shape[0]),

@@ -50,7 +50,7 @@ def compute_coefficients(material, trajectory_path, output_path, figure_dir=None
                                          on_species=lambda name: stage(f"Green-Kubo: {name}"))
     checks = {"green_kubo_vs_einstein": coefficient_file.einstein_check(result)}
     hashes = {}
-    direct_s = None
+    direct_s = gradient = gravity = None
     if gradient_path:
         stage("read shear-gradient cell")
         gradient = read_trajectory(gradient_path)
@@ -75,9 +75,11 @@ def compute_coefficients(material, trajectory_path, output_path, figure_dir=None
     if with_cost:
         stage("cost curve")
     cost = analysis.cost_curve(traj, n_blocks=n_blocks) if with_cost else []
+    cells = [traj.parameters] + [t.parameters for t in (gradient, gravity) if t is not None]
     doc = coefficient_file.build_document(
         material, str(traj.parameters.get("material_sha256", "")),
-        coefficient_file.sha256_of(trajectory_path), traj.parameters, result, checks, cost, hashes)
+        coefficient_file.sha256_of(trajectory_path), traj.parameters, result, checks, cost, hashes,
+        dem_size=coefficient_file.dem_size_of(cells))
     for w in doc["warnings"]:
         log.warning(w)
     stage("write coefficient file")

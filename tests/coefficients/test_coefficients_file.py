@@ -1,11 +1,14 @@
 """End to end: trajectory files -> coefficient JSON and figures, layout and flags."""
 
+import dataclasses
 import json
 import os
 
 import numpy as np
 import pytest
 
+from coefficients import coefficient_file
+from coefficients.__main__ import closing_summary
 from coefficients.run import compute_coefficients
 from coefficients.synthetic import ornstein_uhlenbeck_cell
 from dem.trajectory import write_trajectory
@@ -76,3 +79,30 @@ def test_short_trajectory_file_is_not_usable(tmp_path):
     assert sp["diffusion_m2_s"]["value"] is None and sp["diffusion_scaled"]["value"] is None
     assert sp["diffusion_m2_s"]["value_at_max_lag"] > 0
     assert any("did not plateau" in w for w in doc["warnings"])
+
+
+def sized(traj, size):
+    """The same cell as if the DEM stage had run it at `size` (the driver records it)."""
+    return dataclasses.replace(traj, parameters={**traj.parameters, "size": size})
+
+
+def test_quick_size_cells_are_marked_in_the_file(tmp_path, binary_shear_cell):
+    """`usable` says whether the values exist (plateau); `dem_size` whether they come from quick
+    cells, which test the machinery: a quick file says so in its warnings and its summary line."""
+    write_trajectory(tmp_path / "quick.h5", sized(binary_shear_cell, "quick"))
+    doc = compute_coefficients("q", tmp_path / "quick.h5", tmp_path / "q.json", with_cost=False)
+    assert doc["dem_size"] == "quick" and doc["usable"] is True
+    assert coefficient_file.QUICK_WARNING in doc["warnings"]
+    assert json.loads((tmp_path / "q.json").read_text())["dem_size"] == "quick"
+    assert closing_summary(doc, "q.json", None, 1.0).startswith(
+        "coefficients q: q.json (usable; quick-size DEM cells: not converged)")
+    write_trajectory(tmp_path / "default.h5", sized(binary_shear_cell, "default"))
+    doc = compute_coefficients("d", tmp_path / "default.h5", tmp_path / "d.json", with_cost=False)
+    assert doc["dem_size"] == "default" and coefficient_file.QUICK_WARNING not in doc["warnings"]
+    assert closing_summary(doc, "d.json", None, 1.0).startswith("coefficients d: d.json (usable)\n")
+
+
+def test_dem_size_of_a_set_of_cells():
+    assert coefficient_file.dem_size_of([{"size": "default"}, {"size": "quick"}]) == "quick"
+    assert coefficient_file.dem_size_of([{"size": "default"}, {}]) == "default"
+    assert coefficient_file.dem_size_of([{}, {}]) is None      # synthetic cells record no size
