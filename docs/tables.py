@@ -291,7 +291,7 @@ def speed_table(root):
         kin = mesh.get(scene)
         fast, paper = ladder.get((n, "fast")), ladder.get((n, "default"))
         rows.append([f"{n} ({scene})",
-                     f"{wall(kin['wall_time_median_s'])} s" if kin else "(single size: no transport)",
+                     f"{wall(kin['wall_time_median_s'])} s" if kin else "no time loop (single size)",
                      f"{wall(fast['wall_time_s'])} s" if fast else DASH,
                      f"{wall(paper['wall_time_s'])} s" if paper else DASH])
     return table(["scene", "kinematic (default)", "momentum, Courant-limited step (`fast`)",
