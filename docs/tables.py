@@ -423,6 +423,34 @@ def segregation_scale_table(root):
 
 
 # -- docs/benchmarks.md ------------------------------------------------------------------------
+def benchmark_headline(root):
+    """The headline numbers of docs/benchmarks.md, in words, from the tables below it."""
+    mesh = {(r["scene"], r["refinement"]): r for r in bench_csv(root, "segregation_mesh.csv")}
+    targets = {(r["scene"], r["setting"]): r for r in bench_csv(root, "flow_targets.csv")}
+    cold = {(r["closure"], r["run"].split()[0]): r for r in bench_csv(root, "compile.csv")}
+    stress = bench_csv(root, "stress.csv")
+    lines = []
+    kin = [(n, mesh.get((SCENES[n], "1"))) for n in ("6.2", "6.3")]
+    lines.append("- Kinematic closure, full discharge on the paper's mesh: "
+                 + ", ".join(f"{n} {wall(r['wall_time_median_s'])} s" for n, r in kin if r)
+                 + (f"; 6.2 on the 4x mesh {wall(mesh[(SCENES['6.2'], '4')]['wall_time_median_s'])} s"
+                    if (SCENES["6.2"], "4") in mesh else "") + ".")
+    fast = [(n, targets.get((n, "fast"))) for n in ("6.2", "6.3")]
+    lines.append("- Momentum closure, Courant-limited two-rate step, one core: "
+                 + ", ".join(f"{n} {wall(r['wall_median_s'])} s (target {wall(r['target_s'])} s)"
+                             for n, r in fast if r) + ".")
+    first = [(c, cold.get((c, "cold")), cold.get((c, "cached"))) for c in ("kinematic", "momentum")]
+    lines.append("- First run after a change of the code (numba compiles), scene 6.2: "
+                 + ", ".join(f"{c} {wall(a['process_wall_median_s'])} s against "
+                             f"{wall(b['process_wall_median_s'])} s cached" for c, a, b in first if a and b)
+                 + ".")
+    ok = sum(r["outcome"] == "ok" for r in stress)
+    refused = sum(r["outcome"] == "refused" for r in stress)
+    lines.append(f"- Stress matrix: {len(stress)} runs, {ok} bounded and conserving, "
+                 f"{refused} refused at validation, {len(stress) - ok - refused} other.")
+    return "\n".join(lines) + "\n"
+
+
 def kinematic_mesh_table(root):
     rows = [[r["scene"], f"{r['refinement']}x ({r['n_r']} x {r['n_z']})",
              f"{wall(r['wall_time_median_s'])} (median of {r['repeats']})", r["steps"],
@@ -516,7 +544,7 @@ TABLES = {
                            "sensitivity_coefficients": sensitivity_coefficients_table,
                            "sensitivity_fill": sensitivity_fill_table,
                            "segregation_scale": segregation_scale_table, "ripple": ripple_table},
-    "docs/benchmarks.md": {"kinematic_mesh": kinematic_mesh_table, "time_step": time_step_table,
+    "docs/benchmarks.md": {"headline": benchmark_headline, "kinematic_mesh": kinematic_mesh_table, "time_step": time_step_table,
                            "flow_targets": flow_targets_table, "flow_mesh": flow_mesh_table,
                            "well_posedness": well_posedness_table, "compile": compile_table,
                            "stress": stress_table, "dem": dem_table,
