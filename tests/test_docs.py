@@ -9,6 +9,7 @@
   the paper's equations.
 """
 
+import fnmatch
 import importlib
 import importlib.util
 import re
@@ -120,9 +121,21 @@ def path_tokens(text):
 
 
 def ignored_by_git(path):
-    if shutil.which("git") is None:
-        return False
-    return subprocess.run(["git", "check-ignore", "-q", path], cwd=REPO).returncode == 0
+    """Whether .gitignore keeps `path` out of git (a file that only a run writes): git's own answer
+    in a checkout, the patterns of .gitignore matched by hand in an export without .git."""
+    if shutil.which("git") and (REPO / ".git").exists():
+        return subprocess.run(["git", "check-ignore", "-q", path], cwd=REPO).returncode == 0
+    for pattern in (REPO / ".gitignore").read_text().splitlines():
+        pattern = pattern.strip()
+        if not pattern or pattern.startswith("#"):
+            continue
+        if pattern.endswith("/"):
+            if path.startswith(pattern) or f"/{pattern}" in path:
+                return True
+        elif fnmatch.fnmatch(path, pattern.replace("**/", "*")) or \
+                fnmatch.fnmatch(Path(path).name, pattern):
+            return True
+    return False
 
 
 def path_exists(word):
