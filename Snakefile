@@ -7,8 +7,20 @@
 #                                    (quick DEM cells, one material; run it in a scratch clone)
 
 import sys
+from pathlib import Path
+
+from snakemake.utils import validate
 
 configfile: "config/config.yaml"
+
+# the merged configuration against config/config.schema.yaml (a bad dem_size fails here, not in a
+# job), then the names against the files they stand for
+validate(config, "config/config.schema.yaml")
+for _key, _folder in (("scenes", "cases"), ("materials", "dem/materials")):
+    _missing = [n for n in config[_key] if not Path(f"{_folder}/{n}.yaml").is_file()]
+    if _missing:
+        raise WorkflowError(f"config {_key}: {_missing} not found as {_folder}/<name>.yaml (there are "
+                            f"{sorted(p.stem for p in Path(_folder).glob('*.yaml'))})")
 
 report: "report/workflow.rst"
 

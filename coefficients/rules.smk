@@ -11,7 +11,7 @@
 
 
 def _dem_rules_make(kind):
-    probe = f"results/dem/{config['materials'][0]}/trajectory_{kind}.h5"
+    probe = f"results/dem/{(config['materials'] or ['any'])[0]}/trajectory_{kind}.h5"
     return kind in globals().get("DEM_CELL_KINDS", ()) or any(
         out.match(probe) is not None for r in workflow.rules for out in r.output)
 

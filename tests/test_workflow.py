@@ -254,6 +254,32 @@ def test_copied_scene_keeping_the_old_name_fails_at_parse_time(tmp_path):
     assert not (work / "results").exists()
 
 
+@pytest.mark.parametrize("override, named", [
+    ("dem_size=huge", ["'huge' is not one of ['default', 'quick']", "instance['dem_size']"]),
+    ("dem-size=quick", ["'dem-size' was unexpected"]),                # a misspelt key
+    ("scenes=[../cases/x]", ["does not match", "instance['scenes'][0]"]),
+    ("materials=[lytag_binary, no_such_material]",
+     ["config materials: ['no_such_material'] not found as dem/materials/<name>.yaml"]),
+    ("scenes=[no_such_scene]", ["config scenes: ['no_such_scene'] not found as cases/<name>.yaml"]),
+])
+def test_bad_configuration_fails_at_parse_time_naming_the_key(clean_copy, override, named):
+    """config/config.schema.yaml (and the file check after it in the Snakefile): the dry run
+    fails, so the workflow stops when it is parsed (before, a bad dem_size failed only inside
+    the DEM job)."""
+    proc = snakemake(clean_copy, "-n", "all", "--cores", "1", "--config", override, check=False)
+    assert proc.returncode != 0
+    message = proc.stdout + proc.stderr
+    assert all(text in message for text in named), message
+    assert not (clean_copy / "results").exists()
+
+
+def test_configurations_shipped_pass_the_schema(clean_copy):
+    """The default and quick configurations, and the documented overrides, are valid."""
+    for args in ([], ["--configfile", "config/quick.yaml"], ["--config", "dem_size=quick"],
+                 ["--config", "coefficients_cross_checks=false"], ["--config", "materials=[]"]):
+        snakemake(clean_copy, "-n", "all", "--cores", "1", *args)
+
+
 def report_data(html):
     """The `results` and `categories` tables that Snakemake's HTML report embeds."""
     decoder = json.JSONDecoder()
