@@ -163,7 +163,7 @@ MUTANTS = (
            "    return outlet_radius**2 / (4.0 * B)\n",
            "    return outlet_radius**2 / (2.0 * B)\n",
            "virtual sink twice as deep (profile wider than the orifice at the outlet)",
-           ("tests/continuum/test_kinematic_channel.py",)),
+           (PINS,)),
     Mutant("einstein_half", "coefficients/estimators.py",
            "    mean, err = block_mean_and_error(slopes / 2.0)\n",
            "    mean, err = block_mean_and_error(slopes)\n",

@@ -12,7 +12,7 @@ from common.jit import njit
 from continuum.hopper.geometry import FillSurface, Hopper
 from continuum.hopper.grid import build_grid
 from continuum.io.case import load_case
-from continuum.kinematic.velocity import channel_fluxes
+from continuum.kinematic.velocity import channel_fluxes, virtual_sink_depth
 from continuum.momentum.kernels import strain_rate as momentum_strain_rate
 from continuum.run import build_model
 from continuum.species.advection import flux_divergence
@@ -334,3 +334,22 @@ def test_channel_profile_is_nedderman_point_sink_by_quadrature():
         ring = np.array([quad(lambda r, zp=zp: 2 * np.pi * r * v(r, zp), r_faces[i], r_faces[i + 1],
                               epsabs=0.0, epsrel=1e-12)[0] for i in range(n_r)])
         assert np.allclose(-F_z[j], Q * ring / ring.sum(), rtol=1e-9, atol=1e-15 * Q)
+
+
+def test_virtual_sink_makes_the_profile_as_wide_as_the_orifice():
+    """The virtual sink's depth is chosen so that the point-sink profile is as wide as the
+    orifice where it meets the outlet plane (kinematic.velocity docstring): its 1/e radius
+    sqrt(4 B z_v) is r_out there. So, just above the outlet plane, the rings inside r_out carry
+    1 - exp(-1) = 0.632 of the flow (by hand, integrating the Gaussian profile in a bed much
+    wider than it). Twice the depth would give 1 - exp(-1/2) = 0.393."""
+    r_out, B, Q = 0.0375, 2.8e-3, 2.8e-3
+    n_in, n_r = 6, 60                               # rings of r_out / 6 out to 10 r_out
+    r_faces = np.linspace(0.0, 10 * r_out, n_r + 1)
+    z_faces = np.array([0.0, 1e-7, 0.05, 0.1])
+    outlet = np.zeros(n_r)
+    outlet[:n_in] = np.pi * (r_faces[1:n_in + 1] ** 2 - r_faces[:n_in] ** 2)
+    weights = np.zeros((2, n_r))
+    weights[0, 0] = 1.0
+    _, F_z = channel_fluxes(Q, 2, weights, np.ones((4, n_r)), r_faces, z_faces, outlet, B,
+                            virtual_sink_depth(r_out, B))
+    assert -F_z[1, :n_in].sum() / Q == pytest.approx(1.0 - np.exp(-1.0), rel=1e-5)
