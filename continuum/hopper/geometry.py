@@ -15,10 +15,18 @@ S0(r) that does not rise away from the axis (flat, or a heap with its apex on th
 {0 < r < min(R(z), S0^-1(z))}; a crater whose surface is a cone at the angle of repose with its
 apex at z_a on the axis, z = z_a + r tan(phi), removes {r < (z - z_a)/tan(phi)}. So one volume
 integral, `revolved_volume`, serves the hopper, the fill, the crater balance (paper eqs 4 and 5)
-and the retained material, for any wall profile and either fill. It uses composite Gauss-Legendre
-quadrature on a fine uniform z partition; the integrand is piecewise quadratic in z with a few
-kinks, so the error is O(h^2) at the kinks only (below 1e-8 relative on the paper's hoppers with
-the default 20000 intervals, checked in the tests against closed forms).
+and the retained material, for any wall profile and either fill.
+
+Exact volumes. Every radius bounding these regions (the wall, the flat or heaped fill surface,
+the crater line) is linear in z between a few kinks: the cone/cylinder junction, the rim of the
+fill (a step for a flat fill), the heap apex, the crater apex, and the heights where two of them
+cross. Between kinks, the area pi (r_out^2 - r_in^2) of a level is a quadratic in z, so a
+2-point Gauss-Legendre rule, exact for cubics, integrates it exactly. The volume integrals
+therefore split their quadrature at every kink (`LinearPieces` holds a profile with its kinks)
+and are exact to round-off at any number of intervals (checked in the tests against closed forms,
+with the kinks inside the intervals of the uniform partition). Integrating through a kink instead
+would give an O(h^2) error there and, at a step, O(h): a flat fill whose rim fell inside a grid
+row held 2.45e-4 too much (scene 6.2, rim at 0.51 m).
 """
 
 from dataclasses import dataclass
@@ -103,9 +111,117 @@ class FillSurface:
         return np.where(z <= self.rim_height, np.inf, np.maximum(r, 0.0))
 
 
-def quadrature_nodes(z0, z1, n_intervals):
-    """Composite 2-point Gauss-Legendre nodes and weights on [z0, z1]."""
-    edges = np.linspace(z0, z1, n_intervals + 1)
+@dataclass(frozen=True)
+class LinearPieces:
+    """A radius profile r(z) (m) that is linear on each piece [edges[p], edges[p+1]] (m): `lo[p]`
+    at the bottom of the piece and `hi[p]` at its top, as limits from inside the piece, so a step
+    at an edge is allowed (the rim of a flat fill). Called with heights, it gives the profile;
+    at an edge itself the piece below counts. The edges are the profile's kinks."""
+
+    edges: np.ndarray   # (P + 1,) increasing, m
+    lo: np.ndarray      # (P,) m
+    hi: np.ndarray      # (P,) m
+
+    def piece_of(self, z):
+        """Index of the piece holding each height (the lowest or highest piece beyond the ends)."""
+        p = np.searchsorted(self.edges, np.asarray(z, dtype=float), side="left") - 1
+        return np.clip(p, 0, self.lo.size - 1)
+
+    def line(self, z, p):
+        """The line of piece p evaluated at z (beyond the piece too), m."""
+        z = np.asarray(z, dtype=float)
+        z0, z1 = self.edges[p], self.edges[p + 1]
+        return self.lo[p] + (self.hi[p] - self.lo[p]) * (z - z0) / (z1 - z0)
+
+    def __call__(self, z):
+        return self.line(z, self.piece_of(z))
+
+    def scaled(self, factor):
+        """The profile times `factor`."""
+        return LinearPieces(self.edges, factor * self.lo, factor * self.hi)
+
+    def on(self, edges):
+        """The same profile on the finer partition `edges` (which holds all of self.edges)."""
+        edges = np.asarray(edges, dtype=float)
+        p = self.piece_of(0.5 * (edges[1:] + edges[:-1]))
+        return LinearPieces(edges, self.line(edges[:-1], p), self.line(edges[1:], p))
+
+    def level_crossings(self, values):
+        """Heights strictly inside a piece at which the profile equals one of `values` (m)."""
+        v = np.asarray(values, dtype=float)[None, :]
+        rise = (self.hi - self.lo)[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (v - self.lo[:, None]) / rise
+        z = self.edges[:-1, None] + t * np.diff(self.edges)[:, None]
+        return np.unique(z[(rise != 0.0) & (t > 0.0) & (t < 1.0)])
+
+    def crossings(self, other):
+        """Heights strictly inside a piece of both at which this profile and `other` cross, m."""
+        edges = np.union1d(self.edges, other.edges)
+        a, b = self.on(edges), other.on(edges)
+        d_lo, d_hi = a.lo - b.lo, a.hi - b.hi
+        cross = d_lo * d_hi < 0.0
+        t = d_lo[cross] / (d_lo[cross] - d_hi[cross])
+        return edges[:-1][cross] + t * np.diff(edges)[cross]
+
+    def minimum(self, other):
+        """The pointwise minimum of this profile and `other` (same span), with its kinks."""
+        edges = np.union1d(np.union1d(self.edges, other.edges), self.crossings(other))
+        a, b = self.on(edges), other.on(edges)
+        return LinearPieces(edges, np.minimum(a.lo, b.lo), np.minimum(a.hi, b.hi))
+
+
+def linear_pieces(radius, edges):
+    """`radius(z)` (a function of arrays of heights, m) as LinearPieces on `edges`: each piece's
+    line through the values at its quarter points, which is exact when the function is linear
+    between consecutive edges. Checked at each piece's midpoint and next to its ends (1e-9 of
+    its length in): a function that is not linear there (a kink missing from `edges`) is refused
+    with ValueError."""
+    edges = np.unique(np.asarray(edges, dtype=float))
+    z0, h = edges[:-1], np.diff(edges)
+    f1, f3 = (np.asarray(radius(z0 + s * h), dtype=float) for s in (0.25, 0.75))
+    piece = LinearPieces(edges, f1 - 0.5 * (f3 - f1), f3 + 0.5 * (f3 - f1))
+    scale = np.abs(f1) + np.abs(f3) + np.max(np.abs(edges))
+    for s in (1e-9, 0.5, 1.0 - 1e-9):
+        z = z0 + s * h
+        bent = np.abs(np.asarray(radius(z), dtype=float) - piece.line(z, np.arange(h.size)))
+        if np.any(bent > 1e-11 * scale):
+            k = int(np.argmax(bent > 1e-11 * scale))
+            raise ValueError(f"radius profile is not linear on [{edges[k]:.9g}, {edges[k + 1]:.9g}]"
+                             " m: a kink is missing from the edges")
+    return piece
+
+
+def wall_profile(hopper, z_top):
+    """R(z) on [0, z_top] as LinearPieces (kink: the cone/cylinder junction)."""
+    edges = [0.0, z_top] + ([hopper.cone_height] if 0.0 < hopper.cone_height < z_top else [])
+    return linear_pieces(hopper.wall_radius, edges)
+
+
+def surface_profile(hopper, surface, z_top):
+    """S0^-1(z), capped at the cylinder radius (the wall never reaches beyond it), on [0, z_top]
+    as LinearPieces: kinks at the rim (a step for a flat fill), the apex and where a heap's
+    surface passes the cylinder radius."""
+    z = [0.0, z_top, surface.rim_height, surface.apex_height]
+    if surface.heap_angle > 0.0:
+        z.append(surface.rim_height
+                 + (surface.radius - hopper.cylinder_radius) * np.tan(surface.heap_angle))
+    z = np.asarray(z)
+    return linear_pieces(lambda h: np.minimum(surface.radius_below(h), hopper.cylinder_radius),
+                         z[(z >= 0.0) & (z <= z_top)])
+
+
+def fill_profile(hopper, surface, z_top=None):
+    """The fill's outer radius r_out(z) = min(R(z), S0^-1(z)) on [0, z_top] (default: the higher
+    of the wall's top and the heap apex) as LinearPieces, with every kink: the wall's, the
+    surface's and where the two cross."""
+    z_top = max(hopper.top, surface.apex_height) if z_top is None else z_top
+    return wall_profile(hopper, z_top).minimum(surface_profile(hopper, surface, z_top))
+
+
+def partition_nodes(edges):
+    """2-point Gauss-Legendre nodes and weights on every interval of the increasing `edges`."""
+    edges = np.asarray(edges, dtype=float)
     mid = 0.5 * (edges[1:] + edges[:-1])
     half = 0.5 * (edges[1:] - edges[:-1])
     nodes = (mid[:, None] + half[:, None] * GAUSS2_X[None, :]).ravel()
@@ -113,12 +229,23 @@ def quadrature_nodes(z0, z1, n_intervals):
     return nodes, weights
 
 
-def revolved_volume(z0, z1, outer_radius, inner_radius=None, n_intervals=20000):
+def quadrature_nodes(z0, z1, n_intervals, breaks=()):
+    """Composite 2-point Gauss-Legendre nodes and weights on [z0, z1]: n_intervals equal
+    intervals, each split further at the `breaks` that fall inside it (kinks of the integrand)."""
+    edges = np.linspace(z0, z1, n_intervals + 1)
+    breaks = np.asarray(breaks, dtype=float)
+    edges = np.union1d(edges, breaks[(breaks > z0) & (breaks < z1)])
+    return partition_nodes(edges)
+
+
+def revolved_volume(z0, z1, outer_radius, inner_radius=None, n_intervals=20000, breaks=()):
     """Volume of {z0 < z < z1, inner(z) < r < outer(z)}, m^3. `outer_radius(z)` and
-    `inner_radius(z)` take arrays of heights; inner defaults to the axis."""
+    `inner_radius(z)` take arrays of heights; inner defaults to the axis. The quadrature splits at
+    `breaks`: exact to round-off when both radii are linear between breaks and every height
+    where they cross, or where the inner one meets the axis, is among them."""
     if z1 <= z0:
         return 0.0
-    z, w = quadrature_nodes(z0, z1, n_intervals)
+    z, w = quadrature_nodes(z0, z1, n_intervals, breaks)
     outer = np.maximum(outer_radius(z), 0.0)
     inner = np.zeros_like(z) if inner_radius is None else np.clip(inner_radius(z), 0.0, None)
     area = np.pi * np.maximum(outer**2 - np.minimum(inner, outer) ** 2, 0.0)
@@ -131,18 +258,33 @@ def fill_outer_radius(hopper, surface):
 
 
 def fill_volume(hopper, surface, n_intervals=20000):
-    """Volume of the initial fill, m^3, by quadrature."""
+    """Volume of the initial fill, m^3, by quadrature split at the fill's kinks (exact)."""
+    if surface.apex_height <= 0.0:
+        return 0.0
     return revolved_volume(0.0, surface.apex_height, fill_outer_radius(hopper, surface),
-                           n_intervals=n_intervals)
+                           n_intervals=n_intervals,
+                           breaks=fill_profile(hopper, surface, surface.apex_height).edges)
 
 
 def exact_fill_volume(hopper, surface):
-    """Closed-form fill volume, m^3: the hopper up to the rim (cylinder above the cone) plus the
-    heap cone. Valid when the rim is at or above the top of the cone (the scenes' case)."""
-    R = hopper.cylinder_radius
-    below_rim = hopper.volume() - np.pi * R**2 * (hopper.top - surface.rim_height)
-    heap = np.pi / 3.0 * R**3 * np.tan(surface.heap_angle)
-    return below_rim + heap
+    """Closed-form fill volume, m^3: the hopper up to the rim (cone frustum and cylinder) plus
+    the heap cone over the cylinder. For a flat fill with its rim anywhere, or a heap whose rim
+    is at or above the top of the cone (ValueError otherwise)."""
+    if surface.heap_angle > 0.0 and surface.rim_height < hopper.cone_height:
+        raise ValueError(f"exact_fill_volume: a heap with its rim at {surface.rim_height} m, inside "
+                         f"the cone (below {hopper.cone_height} m), has no closed form here")
+    return hopper_volume_below(hopper, surface.rim_height) + (
+        np.pi / 3.0 * surface.radius**3 * np.tan(surface.heap_angle))
+
+
+def hopper_volume_below(hopper, height):
+    """Closed-form volume of the hopper below `height` (m, at most its top), m^3: the cone
+    frustum from the outlet plane (R_b) to min(height, H_con), and the cylinder above."""
+    Hc, Rb = hopper.cone_height, hopper.cone_bottom_radius
+    zc = min(height, Hc)
+    Rz = float(hopper.wall_radius(zc)) if Hc > 0.0 else Rb
+    frustum = np.pi * zc / 3.0 * (Rb**2 + Rb * Rz + Rz**2)
+    return frustum + np.pi * hopper.cylinder_radius**2 * max(height - Hc, 0.0)
 
 
 def crater_inner_radius(apex_height, repose_angle):
@@ -152,34 +294,77 @@ def crater_inner_radius(apex_height, repose_angle):
     return lambda z: (np.asarray(z) - apex_height) / tan_phi
 
 
+def crater_kinks(profile, apex_height, repose_angle):
+    """Heights where the material under a crater of apex `apex_height` has a kink, m: the fill's
+    kinks, the apex (the crater line leaves the axis) and where the line meets the fill's outer
+    radius."""
+    line = crater_inner_radius(apex_height, repose_angle)
+    inner = LinearPieces(profile.edges, line(profile.edges[:-1]), line(profile.edges[1:]))
+    return np.concatenate([profile.edges, [apex_height], profile.crossings(inner)])
+
+
 def remaining_volume(hopper, surface, apex_height, repose_angle, n_intervals=20000):
-    """Volume of material left in the hopper under a repose-angle crater of apex `apex_height`, m^3."""
+    """Volume of material left in the hopper under a repose-angle crater of apex `apex_height`,
+    m^3, exact (quadrature split at every kink, `crater_kinks`)."""
+    if surface.apex_height <= 0.0:
+        return 0.0
+    profile = fill_profile(hopper, surface, surface.apex_height)
     return revolved_volume(0.0, surface.apex_height, fill_outer_radius(hopper, surface),
-                           crater_inner_radius(apex_height, repose_angle), n_intervals=n_intervals)
+                           crater_inner_radius(apex_height, repose_angle), n_intervals=n_intervals,
+                           breaks=crater_kinks(profile, apex_height, repose_angle))
 
 
 def remaining_volumes(hopper, surface, apex_heights, repose_angle, n_intervals=20000):
     """`remaining_volume` for each apex height in `apex_heights`, m^3 (array). The fill's outer
-    radius at the quadrature nodes does not depend on the apex, so it is evaluated once and the
-    crater's inner radius, plain arithmetic, in a numba loop: the stagnant-zone model's 1200-apex
-    table in ~10 ms instead of ~0.3 s of numpy calls. Same nodes, weights and integrand as
-    `revolved_volume`; the sums differ from numpy's pairwise sums by round-off (tested)."""
+    radius is a line on each interval of the uniform partition merged with the fill's kinks; a
+    numba loop over apexes and intervals splits each interval where the crater line leaves the
+    axis or meets that line, so every piece is integrated exactly: the stagnant-zone model's
+    1200-apex table in milliseconds. Same volumes as `remaining_volume` to round-off (tested)."""
     apex = np.ascontiguousarray(apex_heights, dtype=float)
     if surface.apex_height <= 0.0:
         return np.zeros_like(apex)
-    z, w = quadrature_nodes(0.0, surface.apex_height, n_intervals)
-    outer = np.maximum(fill_outer_radius(hopper, surface)(z), 0.0)
-    return _crater_remaining(z, w, outer, apex, float(np.tan(repose_angle)))
+    profile = fill_profile(hopper, surface, surface.apex_height)
+    edges = np.union1d(np.linspace(0.0, surface.apex_height, n_intervals + 1), profile.edges)
+    pieces = profile.on(edges)
+    slope = (pieces.hi - pieces.lo) / np.diff(edges)
+    return _crater_remaining(edges, pieces.lo - slope * edges[:-1], slope, apex,
+                             float(np.tan(repose_angle)))
 
 
 @njit
-def _crater_remaining(z, w, outer, apex, tan_phi):
-    """sum_j w_j pi max(outer_j^2 - min(max((z_j - a)/tan_phi, 0), outer_j)^2, 0) per apex a."""
+def _crater_remaining(edges, c0, c1, apex, tan_phi):
+    """Per apex a: sum over intervals [e_j, e_j+1] of the integral of
+    pi max(o^2 - min(max((z - a)/tan_phi, 0), o)^2, 0) with o = c0_j + c1_j z, by 2-point Gauss on
+    the interval split at z = a and where (z - a)/tan_phi = o (each piece then a quadratic)."""
+    g = 1.0 / np.sqrt(3.0)
     out = np.empty(apex.size)
+    cuts = np.empty(4)
     for k in range(apex.size):
+        a = apex[k]
         total = 0.0
-        for j in range(z.size):
-            inner = min(max((z[j] - apex[k]) / tan_phi, 0.0), outer[j])
-            total += w[j] * np.pi * max(outer[j] ** 2 - inner ** 2, 0.0)
+        for j in range(edges.size - 1):
+            lo, hi = edges[j], edges[j + 1]
+            n = 0
+            cuts[n] = lo
+            n += 1
+            meet = np.inf
+            if 1.0 / tan_phi != c1[j]:
+                meet = (c0[j] + a / tan_phi) / (1.0 / tan_phi - c1[j])
+            first, second = min(a, meet), max(a, meet)
+            if lo < first < hi:
+                cuts[n] = first
+                n += 1
+            if lo < second < hi and second != first:
+                cuts[n] = second
+                n += 1
+            cuts[n] = hi
+            n += 1
+            for s in range(n - 1):
+                mid, half = 0.5 * (cuts[s] + cuts[s + 1]), 0.5 * (cuts[s + 1] - cuts[s])
+                for x in (-g, g):
+                    z = mid + half * x
+                    o = max(c0[j] + c1[j] * z, 0.0)
+                    inner = min(max((z - a) / tan_phi, 0.0), o)
+                    total += half * np.pi * max(o * o - inner * inner, 0.0)
         out[k] = total
     return out

@@ -12,17 +12,18 @@ every cell carries the exact volume of its part inside the hopper and every face
                      outlet, whose open area per ring is `outlet_area[i]`
     fill[j, i]     = fraction of the open volume below the initial fill surface         (-)
 
-A finite-volume update is then dt / volume * sum(flux density * area), and never mentions r.
-Indexing is [j, i] = [z, r] throughout, so arrays print with z down the rows.
+Volumes, centroids and fill fractions are exact to round-off (`ring_integrals`: the quadrature
+splits each row at the kinks of the wall and fill profiles and where they cross a ring face, so a
+flat fill's rim inside a row is no error). A finite-volume update is then
+dt / volume * sum(flux density * area), and never mentions r. Indexing is [j, i] = [z, r]
+throughout, so arrays print with z down the rows.
 """
 
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from continuum.hopper.geometry import fill_outer_radius, quadrature_nodes
-
-SUBINTERVALS_PER_CELL = 64   # Gauss intervals per cell row for cut-cell volumes (error < 1e-9 rel)
+from continuum.hopper.geometry import fill_profile, partition_nodes, wall_profile
 
 
 @dataclass
@@ -71,22 +72,26 @@ class AxiGrid:
         return self.volume > 0.0
 
 
-def _ring_integrals(r_faces, z_faces, outer_radius):
-    """Per-cell volume, r-moment and z-moment of {r < outer_radius(z)} by Gauss quadrature in z;
-    the radial integral is exact for each ring."""
+def ring_integrals(r_faces, z_faces, profile):
+    """Per-cell volume (m^3), r-moment and z-moment (m^4) of {r < profile(z)}, exact to round-off.
+    `profile` is a `geometry.LinearPieces` over [z_faces[0], z_faces[-1]]. The radial integral is
+    exact for each ring; in z, the rows are split at the profile's kinks and wherever it crosses a
+    ring face, so the clipped ring area pi (clip(r_b, r_i, r_i+1)^2 - r_i^2) is a quadratic, its
+    moments cubics, on every piece, and 2-point Gauss integrates each piece exactly. Vectorised
+    over all pieces and rings."""
     n_z, n_r = len(z_faces) - 1, len(r_faces) - 1
-    volume = np.zeros((n_z, n_r))
-    moment_r = np.zeros((n_z, n_r))
-    moment_z = np.zeros((n_z, n_r))
+    breaks = np.concatenate([profile.edges, profile.level_crossings(r_faces)])
+    edges = np.union1d(z_faces, breaks[(breaks > z_faces[0]) & (breaks < z_faces[-1])])
+    z, w = partition_nodes(edges)
+    row = np.clip(np.searchsorted(z_faces, z, side="right") - 1, 0, n_z - 1)
     r_lo, r_hi = r_faces[:-1][None, :], r_faces[1:][None, :]
-    for j in range(n_z):   # loop over rows only, vectorised over rings and quadrature nodes
-        z, w = quadrature_nodes(z_faces[j], z_faces[j + 1], SUBINTERVALS_PER_CELL)
-        rc = np.clip(outer_radius(z)[:, None], r_lo, r_hi)
-        area = np.pi * (rc**2 - r_lo**2)                    # 2 pi int r dr
-        first = 2.0 * np.pi * (rc**3 - r_lo**3) / 3.0       # 2 pi int r^2 dr
-        volume[j] = w @ area
-        moment_r[j] = w @ first
-        moment_z[j] = (w * z) @ area
+    rc = np.clip(profile(z)[:, None], r_lo, r_hi)
+    area = w[:, None] * np.pi * (rc**2 - r_lo**2)                       # 2 pi int r dr
+    first = w[:, None] * 2.0 * np.pi * (rc**3 - r_lo**3) / 3.0          # 2 pi int r^2 dr
+    starts = np.searchsorted(row, np.arange(n_z))                       # nodes are sorted in z
+    volume = np.add.reduceat(area, starts, axis=0)
+    moment_r = np.add.reduceat(first, starts, axis=0)
+    moment_z = np.add.reduceat(z[:, None] * area, starts, axis=0)
     return volume, moment_r, moment_z
 
 
@@ -97,8 +102,8 @@ def build_grid(hopper, surface, n_r, n_z):
     z_faces = np.linspace(0.0, z_top, n_z + 1)
 
     wall = hopper.wall_radius
-    volume, moment_r, moment_z = _ring_integrals(r_faces, z_faces, wall)
-    filled, _, _ = _ring_integrals(r_faces, z_faces, fill_outer_radius(hopper, surface))
+    volume, moment_r, moment_z = ring_integrals(r_faces, z_faces, wall_profile(hopper, z_top))
+    filled, _, _ = ring_integrals(r_faces, z_faces, fill_profile(hopper, surface, z_top))
 
     # Radial faces: open where the wall at that height lies outside r_i.
     z_open_from = hopper.height_of_wall_radius(r_faces)                 # (n_r + 1,)

@@ -70,15 +70,19 @@ class MaterialTables:
     table: np.ndarray     # (n_z, n_r, CUT_SAMPLES) M_cell at apex = linspace(lo, hi), m^3
 
 
-def build_material_tables(grid, hopper, surface, repose_angle):
+def build_material_tables(grid, hopper, surface, repose_angle, progress=None):
     """Tabulate every cell's material volume under the crater, by quadrature in z of the exact
-    ring areas between the crater surface and the fill's outer radius."""
+    ring areas between the crater surface and the fill's outer radius. `progress(fraction)`, if
+    given, is called after each row (the longest part of a fine mesh's set-up)."""
     tan_phi = np.tan(repose_angle)
     outer = fill_outer_radius(hopper, surface)
     r0, r1 = grid.r_faces[:-1], grid.r_faces[1:]
     n_z, n_r = grid.shape
     lo = grid.z_faces[:-1, None] - r1[None, :] * tan_phi
-    hi = grid.z_faces[1:, None] - r0[None, :] * tan_phi
+    # above hi the crater misses the cell's material: its top at r_i is the row's top or, lower,
+    # the fill surface (S0 does not rise with r), so a rim inside a row starts exactly full
+    top = np.minimum(grid.z_faces[1:, None], surface.height(r0)[None, :])
+    hi = top - r0[None, :] * tan_phi
     s = np.linspace(0.0, 1.0, CUT_SAMPLES)
     table = np.empty((n_z, n_r, CUT_SAMPLES))
     full = np.empty((n_z, n_r))
@@ -91,6 +95,8 @@ def build_material_tables(grid, hopper, surface, repose_angle):
         a = np.clip(inner, r0[None, :, None], r1[None, :, None])
         area = np.pi * np.maximum(b[:, :, None] ** 2 - a**2, 0.0)
         table[j] = np.einsum("q,qrk->rk", w, area)
+        if progress is not None:
+            progress((j + 1) / n_z)
     # One fill, one number: scale every cell's table so that a full cell holds exactly the grid's
     # filled volume (volume * fill). The two quadratures differ by up to ~2% in cut-cell slivers
     # at the cone wall, which would otherwise put phi above phi_max there.

@@ -13,7 +13,7 @@ is stagnant. Two mechanisms set T_c, and a point flows as soon as either has rea
 2. Near the free surface (paper eqs 4 and 5): the top of the flow channel is a crater whose
    surface is a cone at the angle of repose phi, z = z_a(t) + r tan(phi), apex z_a on the axis,
    and the discharged volume balance Q t = V_vac(z_a) fixes z_a(t). V_vac is the fill volume
-   above the crater surface, integrated numerically for any wall profile R(z) and any initial
+   above the crater surface, integrated exactly for any wall profile R(z) and any initial
    surface (`geometry.remaining_volume`), so eq 4 (flat-bottomed cylinder, crater spanning the
    whole radius: V = pi R^2 h + pi/3 R^3 tan phi), eq 5 (crater rim inside the conical section)
    and a heaped fill are one code path. A point is reached by the crater at
@@ -48,6 +48,9 @@ import numpy as np
 from continuum.hopper.geometry import fill_volume, remaining_volume, remaining_volumes
 
 GRAVITY = 9.81  # m/s^2
+# Uniform intervals of the crater-volume quadrature. The volumes are exact at any count: the
+# quadrature splits at every kink of the integrand (`geometry.remaining_volumes`).
+CRATER_INTERVALS = 16
 
 
 def number_mean_diameter(diameters, weight_fractions):
@@ -136,9 +139,10 @@ class StagnantZoneModel:
         end_apex = -hopper.outlet_radius * tan_phi
         lowest = -hopper.cylinder_radius * tan_phi - 1e-9   # crater empties every r below this
         apex = np.linspace(surface.apex_height, lowest, n_table)
-        remaining = remaining_volumes(hopper, surface, apex, repose_angle, 4000)
+        remaining = remaining_volumes(hopper, surface, apex, repose_angle, CRATER_INTERVALS)
         vacated = np.maximum.accumulate(np.clip(v_fill - remaining, 0.0, v_fill))
-        end_vacated = v_fill - remaining_volume(hopper, surface, end_apex, repose_angle)
+        end_vacated = v_fill - remaining_volume(hopper, surface, end_apex, repose_angle,
+                                                CRATER_INTERVALS)
         return cls(hopper, surface, repose_angle, B, flow_rate, dilation, apex, vacated,
                    v_fill, end_apex, end_vacated)
 

@@ -34,7 +34,7 @@ def test_hopper_volume_closed_forms():
 def test_fill_volume_quadrature_matches_closed_form(heap):
     h = cone_hopper()
     s = FillSurface(h.top, heap, h.cylinder_radius)
-    assert fill_volume(h, s) == pytest.approx(exact_fill_volume(h, s), rel=1e-8)
+    assert fill_volume(h, s) == pytest.approx(exact_fill_volume(h, s), rel=1e-12)
 
 
 def test_crater_volume_flat_cylinder_is_paper_eq4():
@@ -47,7 +47,7 @@ def test_crater_volume_flat_cylinder_is_paper_eq4():
     for drop in (0.05, 0.3, 0.6):
         apex = H - drop - R * np.tan(phi)
         vacated = total - remaining_volume(h, s, apex, phi)
-        assert vacated == pytest.approx(np.pi * R**2 * drop + np.pi / 3 * R**3 * np.tan(phi), rel=1e-7)
+        assert vacated == pytest.approx(np.pi * R**2 * drop + np.pi / 3 * R**3 * np.tan(phi), rel=1e-12)
 
 
 def test_crater_volume_in_cone_is_paper_eq5():
@@ -65,7 +65,7 @@ def test_crater_volume_in_cone_is_paper_eq5():
         vacated = total - remaining_volume(h, s, apex, phi)
         eq5 = (np.pi * R**2 * Hcyl + np.pi * (depth - Hcyl) / 3 * (R**2 + R * r_c + r_c**2)
                + np.pi / 3 * r_c**3 * np.tan(phi))
-        assert vacated == pytest.approx(eq5, rel=1e-6)
+        assert vacated == pytest.approx(eq5, rel=1e-12)
 
 
 def test_crater_volume_in_heap_hand_computed():
@@ -80,7 +80,7 @@ def test_crater_volume_in_heap_hand_computed():
     for A in (0.1, 0.3, 0.45):                 # r_x = A / (2 tan phi) < R
         apex = H + R * t - A
         vacated = total - remaining_volume(h, s, apex, phi)
-        assert vacated == pytest.approx(np.pi * A**3 / (12 * t**2), rel=1e-6)
+        assert vacated == pytest.approx(np.pi * A**3 / (12 * t**2), rel=1e-12)
 
 
 @pytest.mark.parametrize("heap", [0.0, np.radians(32.0)])
@@ -106,10 +106,10 @@ def test_paper_meshes_hold_exact_volumes(name):
     flat_to_top = FillSurface(case.hopper.top, 0.0, case.hopper.cylinder_radius)
     hopper_volume = build_grid(case.hopper, flat_to_top, n_r, n_z).volume.sum()
     assert hopper_volume == pytest.approx(case.hopper.volume(), rel=5e-3)
-    assert hopper_volume == pytest.approx(case.hopper.volume(), rel=1e-8)   # what we achieve
+    assert hopper_volume == pytest.approx(case.hopper.volume(), rel=1e-12)  # what we achieve
     grid = build_grid(case.hopper, case.surface, n_r, n_z)
     fill = (grid.volume * grid.fill).sum()
-    assert fill == pytest.approx(exact_fill_volume(case.hopper, case.surface), rel=1e-8)
+    assert fill == pytest.approx(exact_fill_volume(case.hopper, case.surface), rel=1e-12)
 
 
 def test_face_areas_match_their_definitions():
