@@ -23,8 +23,9 @@ Checks (a failed check raises RunCheckError; the driver then writes no trajector
   deviation of a binned mean from the fitted line is at most LINEAR_TOLERANCE = 10 % of the fitted
   velocity difference across the core;
 * steady state ('shear' cell): the shear rates fitted on the first and second halves of the
-  sample agree within STEADY_TOLERANCE = 10 % of their mean, and the mean wall gap of the two
-  halves within 1 % (the bed neither dilates nor compacts any further);
+  sample agree within STEADY_TOLERANCE = 10 % of their mean (QUICK_STEADY_TOLERANCE = 30 % for a
+  quick-size cell, below), and the mean wall gap of the two halves within 1 % (the bed neither
+  dilates nor compacts any further);
 * mechanical equilibrium (every cell): the mean normal stress on the top wall is within 5 % of the
   confining pressure.
 
@@ -36,6 +37,19 @@ with it as a plug; the gravity cell is now tilted (dem/deck.py) so that tau/p is
 gradient cell runs at a stress-ratio span of ~0.044 at I ~ 0.13 (measured, default cells: core
 thirds 28-43 1/s in the lytag_binary gradient cell, 33-36 1/s in its gravity cell; no plug).
 Their halves are recorded (`shear_rate_halves_s`, `gap_halves_m`) for the consumer to judge.
+
+Quick cells. A quick-size cell (dem/deck.py, SIZES) tests the machinery, not converged
+coefficients, and its box is 3-5 largest diameters wide, where the core shear rate wanders as a
+whole: measured on the quick lytag_binary plain cell with eight seeds (serial), the halves of the
+sample differed by 0.0-19 % (rms 9.5 %; two of the eight beyond 10 %), and by 13 % on 2 ranks
+with the default seed (the failure of the README's quick chain); shearing 15 strain units before
+sampling instead of 5 did not narrow it (1-17 % over five seeds: a wander, not a transient that a
+longer start-up would remove). Single-sized polypropylene wanders less (0.3-6 %, six seeds). A
+10 % test of that wander fails quick runs whatever the code does. The quick check therefore
+allows QUICK_STEADY_TOLERANCE = 30 %, about three times the rms, which still catches what a
+machinery test must catch (a bed that jams into a plug or stops shearing changes its rate by far
+more); every other check is the same for both sizes, and the default (production) cells keep
+STEADY_TOLERANCE = 10 %.
 
 Wall shear stress. `shear_stress_top_Pa` / `shear_stress_bottom_Pa`: the x force of the bed on
 each wall's atoms per wall area, positive against the wall's motion; `effective_friction` =
@@ -58,6 +72,7 @@ MIN_BINS = 5
 PHI_MIN, PHI_MAX = 0.50, 0.68
 LINEAR_TOLERANCE = 0.10
 STEADY_TOLERANCE = 0.10
+QUICK_STEADY_TOLERANCE = 0.30    # quick-size cells: machinery tests (module docstring)
 GAP_TOLERANCE = 0.01
 STRESS_TOLERANCE = 0.05
 
@@ -146,8 +161,14 @@ def measure(position, velocity, diameters, side, wall, wall_diameter, mass_mean_
     }
 
 
-def check_run(m, n_expected, n_in_frames, z_all, pressure, cell_kind, z_limits):
-    """Raise RunCheckError listing every failed check (all of them, not just the first)."""
+def steady_tolerance(size):
+    """Allowed relative difference of the sample halves' shear rates for a cell size."""
+    return QUICK_STEADY_TOLERANCE if size == "quick" else STEADY_TOLERANCE
+
+
+def check_run(m, n_expected, n_in_frames, z_all, pressure, cell_kind, z_limits, size="default"):
+    """Raise RunCheckError listing every failed check (all of them, not just the first).
+    `size` ("default" | "quick") sets the steadiness tolerance (`steady_tolerance`)."""
     failures = []
     if n_in_frames != n_expected:
         failures.append(f"lost particles: {n_in_frames} in the dump, {n_expected} inserted")
@@ -161,9 +182,10 @@ def check_run(m, n_expected, n_in_frames, z_all, pressure, cell_kind, z_limits):
         failures.append(f"core profile not linear: largest deviation {m['profile_max_deviation']:.1%} of the core "
                         f"velocity difference (allowed {LINEAR_TOLERANCE:.0%})")
     r1, r2 = m["shear_rate_halves_s"]
-    if cell_kind == "shear" and not abs(r1 - r2) <= STEADY_TOLERANCE * 0.5 * abs(r1 + r2):
+    steady = steady_tolerance(size)
+    if cell_kind == "shear" and not abs(r1 - r2) <= steady * 0.5 * abs(r1 + r2):
         failures.append(f"not steady: shear rate {r1:.4g} 1/s in the first half of the sample, {r2:.4g} 1/s in "
-                        f"the second (allowed difference {STEADY_TOLERANCE:.0%})")
+                        f"the second (allowed difference {steady:.0%} for a {size}-size cell)")
     g1, g2 = m["gap_halves_m"]
     if cell_kind == "shear" and not abs(g1 - g2) <= GAP_TOLERANCE * 0.5 * (g1 + g2):
         failures.append(f"not steady: wall gap {g1:.5g} m then {g2:.5g} m (allowed change {GAP_TOLERANCE:.0%})")

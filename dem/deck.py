@@ -80,9 +80,10 @@ SIZES = {
     # shearing and a 12-strain sample the serial lytag_binary cell (bumpy walls) failed the 10 %
     # steadiness check (47.9 then 42.5 1/s) and the glass_beads fines' Green-Kubo integral did
     # not plateau (lags to 0.75 strain units), so the quick plain cell shears 5 and samples 16.
-    # Known problem: whether a quick run passes the 10 % check still depends on the realisation;
-    # on 2 ranks (a different realisation) polypropylene (39.1 / 34.5 1/s) and lytag_binary
-    # (44.0 / 38.7 1/s) fail it (results/benchmarks/dem.csv); the serial runs the tests use pass.
+    # The wander makes a 10 % steadiness test fail quick runs at random (2 ranks:
+    # polypropylene 39.1 / 34.5 1/s, lytag_binary 44.0 / 38.7 1/s, results/benchmarks/dem.csv;
+    # serial lytag_binary with other seeds up to 19 %), and shearing 15 strain units first does
+    # not narrow it, so quick cells are checked at 30 % (dem/analysis.py, "Quick cells").
     "quick": {
         "shear": {"steady_strain": 5.0, "sample_strain": 16.0, "dump_strain": 0.01},
         "variant": {"steady_strain": 3.0, "sample_strain": 12.0, "dump_strain": 0.02},

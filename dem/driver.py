@@ -112,7 +112,7 @@ def _trajectory(material, cell, conditions, steps, cell_kind, n_procs, size, raw
     pressure = material["conditions"]["pressure_Pa"]
     seal_gap = cell.seal_offset
     analysis.check_run(m, n_expected, raw["position"].shape[1], raw["position"][:, :, 2], pressure, cell_kind,
-                       (m["z_bottom_m"] - seal_gap, m["z_top_m"] + seal_gap))
+                       (m["z_bottom_m"] - seal_gap, m["z_top_m"] + seal_gap), size)
     species = raw["types"] - 1
     if not np.array_equal(np.bincount(species, minlength=len(d_species)), cell.counts):
         raise analysis.RunCheckError("species counts in the dump differ from the inserted counts")

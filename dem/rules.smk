@@ -6,7 +6,10 @@
 #
 # Each trajectory depends on its material file only (and the size in config["dem_size"], a param),
 # so editing dem/materials/<m>.yaml reruns that material's cells and what depends on them.
-# MPI ranks = the threads Snakemake grants the job (`--cores 1` runs LIGGGHTS serially).
+# MPI ranks = the threads Snakemake grants the job (`--cores 1` runs LIGGGHTS serially). A quick
+# cell (~1000 grains) asks for one thread: on 2 ranks it spends ~40 % of its time communicating
+# (LIGGGHTS' timing breakdown) and ran 3-8 times slower than serially on a busy 2-core machine
+# (results/benchmarks/dem.csv), so its three cells run serially, two at a time.
 
 import sys
 
@@ -14,6 +17,7 @@ DEM_PYTHON = globals().get("PYTHON", sys.executable)
 DEM_SIZE = config.get("dem_size", "default")
 # cell kinds produced for every material; the coefficients stage reads this list
 DEM_CELL_KINDS = ["shear", "shear_gradient", "gravity"]
+DEM_THREADS = 1 if DEM_SIZE == "quick" else 2
 
 
 def dem_trajectory_path(material, cell_kind):
@@ -39,7 +43,7 @@ rule dem_shear_cell:
         size=DEM_SIZE,
     wildcard_constraints:
         material=r"[A-Za-z0-9_\-]+",
-    threads: 2
+    threads: DEM_THREADS
     shell:
         "{DEM_PYTHON} -m dem {input.material} {output} --size {params.size} --cell-kind shear"
         " --procs {threads} --liggghts-log {log.liggghts} > {log.driver} 2>&1"
@@ -61,7 +65,7 @@ rule dem_variant_cell:
     wildcard_constraints:
         material=r"[A-Za-z0-9_\-]+",
         cell_kind="shear_gradient|gravity",
-    threads: 2
+    threads: DEM_THREADS
     shell:
         "{DEM_PYTHON} -m dem {input.material} {output} --size {params.size} --cell-kind {wildcards.cell_kind}"
         " --procs {threads} --liggghts-log {log.liggghts} > {log.driver} 2>&1"
