@@ -168,6 +168,22 @@ MUTANTS = (
            "    mean, err = block_mean_and_error(slopes / 2.0)\n",
            "    mean, err = block_mean_and_error(slopes)\n",
            "Einstein D as the MSD slope instead of half of it", (COEF,)),
+    # -- a few against the older tests of the same kernels -------------------------------------
+    Mutant("drucker_prager_packing", "continuum/momentum/viscosity.py",
+           "    mu = pp * sin_phi / (max_packing * np.sqrt(gamma_dot * gamma_dot + gamma_reg * gamma_reg))\n",
+           "    mu = pp * sin_phi / np.sqrt(gamma_dot * gamma_dot + gamma_reg * gamma_reg)\n",
+           "flowing viscosity without the 1 / phi_max of the bulk law",
+           ("tests/continuum/test_viscosity.py",)),
+    Mutant("free_fall_cone_factor", "continuum/stagnant/model.py",
+           "        q *= np.tan(half_angle) ** -0.35\n",
+           "        q *= np.tan(half_angle) ** 0.35\n",
+           "free-fall rate's cone factor (tan a)^-0.35 inverted",
+           ("tests/continuum/test_stagnant_model.py",)),
+    Mutant("repose_line_far_edge", "continuum/stagnant/model.py",
+           "        end_apex = -hopper.outlet_radius * tan_phi\n",
+           "        end_apex = hopper.outlet_radius * tan_phi\n",
+           "final repose line through the far edge of the orifice (more retained)",
+           ("tests/continuum/test_stagnant_model.py",)),
 )
 
 

@@ -99,14 +99,38 @@ def test_cut_cell_face_areas_by_hand():
     assert g.area_z[1, 2] == 0.0
 
 
+def test_cut_cell_volume_and_centroid_by_hand():
+    """Open volume and centroid of the cut cell by hand: over z in [1/30, 0.06] the open part
+    is the annulus 0.06 < r < R(z), so V = pi [(R(0.06)^3 - 0.06^3) / (3 x 0.9)
+    - 0.06^2 (0.06 - 1/30)] (R linear in z, dR/dz = 0.9), and the r-moment
+    2 pi / 3 [(R(0.06)^4 - 0.06^4) / (4 x 0.9) - 0.06^3 (0.06 - 1/30)]. Exact to 1e-8
+    (issue 17, item 4: every volume)."""
+    g = cut_cell_grid()
+    t, r0, z1, z2 = 0.9, 0.06, (0.06 - 0.03) / 0.9, 0.06
+    R2 = 0.03 + t * z2
+    V = np.pi * ((R2**3 - r0**3) / (3 * t) - r0**2 * (z2 - z1))
+    M = 2 * np.pi / 3 * ((R2**4 - r0**4) / (4 * t) - r0**3 * (z2 - z1))
+    assert g.volume[1, 2] == pytest.approx(V, rel=1e-8)
+    assert g.r_centroid[1, 2] == pytest.approx(M / V, rel=1e-8)
+    full = np.pi * (0.09**2 - 0.06**2) * 0.03
+    assert g.volume[3, 2] == pytest.approx(full, rel=1e-12)      # R >= 0.09 from z = 1/15 up
+
+
 # -- outlet.csv against the HDF5 record --------------------------------------------------------
 def read_outlet_csv(path):
-    """{column: values} of outlet.csv, '#' comment lines skipped, empty cells as NaN."""
+    """{column: values} of outlet.csv: '#' comment lines skipped, numbers as floats (an empty
+    cell as NaN), a column of text (such as the scene's name) kept as strings."""
     lines = [ln for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
     rows = list(csv.reader(lines))
     header, body = rows[0], rows[1:]
-    return {name: np.array([float(r[k]) if r[k] != "" else np.nan for r in body])
-            for k, name in enumerate(header)}
+    table = {}
+    for k, name in enumerate(header):
+        cells = [r[k] for r in body]
+        try:
+            table[name] = np.array([float(x) if x != "" else np.nan for x in cells])
+        except ValueError:
+            table[name] = cells
+    return table
 
 
 @pytest.fixture(scope="module")
