@@ -177,6 +177,16 @@ def test_local_dry_run_lists_every_job(clean_copy):
     assert not list(clean_copy.glob("results"))
 
 
+def test_quick_cells_run_single_rank_with_the_local_profile(clean_copy):
+    """The README's quick chain on 2 cores: default cells get 2 MPI ranks, quick cells 1
+    (dem/rules.smk, DEM_THREADS)."""
+    for args, procs in (([], 2), (["--configfile", "config/quick.yaml"], 1)):
+        out = snakemake(clean_copy, "-n", "dem_all", "--profile", "profiles/local", "--cores", "2",
+                        *args).stdout
+        dem_jobs = [j for j in dry_run_jobs(out) if j["rule"] in ("dem_shear_cell", "dem_variant_cell")]
+        assert dem_jobs and all(f"--procs {procs} " in j["shell"] for j in dem_jobs), out
+
+
 class edited:
     """Append a comment to a file for the duration of a `with` block (a content change), then put
     back its text and modification time, so the copy is up to date again for the next test."""
