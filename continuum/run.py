@@ -258,6 +258,7 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
         "inventory": {
             "initial_mass": (initial * rho, "kg"), "final_mass": (final * rho, "kg"),
             "discharged_mass": (out * rho, "kg"),
+            "initial_fields": {"species_volume": (run.initial, "m3")},   # the fill (composition.png)
             "final_fields": {"species_volume": (run.final, "m3")},
         },
         "snapshots": snaps,

@@ -119,11 +119,17 @@ def test_xdmf_references_hdf5_without_copy(binary_result, tmp_path):
     assert reader.GetOutputDataObject(0).GetNumberOfCells() > 0
 
 
-def test_scene_without_transport_has_static_fields(single_result):
+def test_scene_without_transport_has_one_time_step_with_static_fields(single_result):
+    """A single-size scene (no snapshots) is a temporal collection of one step at t = 0 s: a
+    reader that asks for the time steps finds them (a bare uniform grid had none, and pyvista's
+    XdmfReader failed on it)."""
     xdmf = write_xdmf(single_result)
     reader, times = read_vtk(xdmf)
-    assert times is None
-    reader.Update()
+    assert times is not None and tuple(times) == (0.0,)
+    root = ET.parse(xdmf).getroot()
+    collection = root.find("Domain/Grid")
+    assert collection.get("CollectionType") == "Temporal" and len(collection.findall("Grid")) == 1
+    reader.UpdateTimeStep(0.0)
     grid = reader.GetOutputDataObject(0)
     with h5py.File(single_result, "r") as h5:
         assert "snapshots" not in h5
@@ -148,7 +154,7 @@ def test_other_cell_fields_of_a_snapshot_are_exported_and_face_fields_left_out(b
     copy.write_bytes(binary_result.read_bytes())
     rng = np.random.default_rng(8)
     with h5py.File(copy, "a") as h5:
-        group = sorted(h5["snapshots"].values(), key=lambda g: g.attrs["time_s"])[0]
+        group = min(h5["snapshots"].values(), key=lambda g: g.attrs["time_s"])
         n_z, n_r = h5["grid/volume"].shape
         pressure = rng.random((n_z, n_r))
         group.create_dataset("p", data=pressure).attrs["unit"] = "Pa"

@@ -23,9 +23,12 @@ What is described (the result file is written by `continuum.io.results.write_res
 - in every step, the static fields `volume` (/grid/volume, m^3), `fill_fraction` and the
   stagnant-zone critical time `critical_time` (/stagnant/critical_time, s; NaN in empty cells).
 
-A single-size scene has no snapshots (no species transport runs): its XDMF file is then one
-uniform grid with the static fields only. Each attribute carries its unit (the dataset's `unit`
-attribute) as an XDMF `Information` element.
+A single-size scene on the kinematic closure has no snapshots (no species transport runs): its
+XDMF file is then a temporal collection of one step, at t = 0 s, with the static fields only
+(the critical time says when each cell starts to flow). It is a collection all the same, so that
+every result reads alike: a reader that asks for the time steps (pyvista's XdmfReader, ParaView's
+animation bar) finds them; a bare uniform grid gave none. Each attribute carries its unit (the
+dataset's `unit` attribute) as an XDMF `Information` element.
 
 The file is written under a temporary name and renamed when complete, like every result file.
 """
@@ -181,17 +184,18 @@ def xdmf_tree(h5file, ref):
 
     root = ET.Element("Xdmf", Version="3.0")
     domain = ET.SubElement(root, "Domain")
+    collection = ET.SubElement(domain, "Grid", Name=scene, GridType="Collection",
+                               CollectionType="Temporal")
     snapshots = _snapshot_groups(h5file)
-    if not snapshots:
-        grid = ET.SubElement(domain, "Grid", Name=scene, GridType="Uniform")
+    if not snapshots:              # no transport: one step at t = 0 with the static fields
+        grid = ET.SubElement(collection, "Grid", Name=f"{scene}_static", GridType="Uniform")
+        ET.SubElement(grid, "Time", Value="0.0")
         _mesh(grid, h5file, ref)
         _static_fields(grid, h5file, ref, cell_shape)
         return root
 
     species = _species_names(h5file, snapshots[0][1]["composition"].shape[0]) \
         if "composition" in snapshots[0][1] else []
-    collection = ET.SubElement(domain, "Grid", Name=scene, GridType="Collection",
-                               CollectionType="Temporal")
     for time_s, group in snapshots:
         grid = ET.SubElement(collection, "Grid", Name=f"{scene}_{group.name.rsplit('/', 1)[-1]}",
                              GridType="Uniform")

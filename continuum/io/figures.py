@@ -1,101 +1,171 @@
 """Figures of a scene from its result file (matplotlib, Agg backend).
 
+- composition.png: each species' weight fraction in the vertical section at t = 0 and at the
+  snapshot times, with the stagnant boundary (paper Figs 7a, 10a; `figures_fields`).
 - boundaries.png: stagnant-zone boundary and free surface at the report times (paper Figs 6a, 7b,
-  10b), with the final repose line through the outlet edge.
+  10b), with line L, the final stagnant zone at the end of discharge.
 - width.png: flowing-zone width at the tracked height over time, the stagnant-zone model's and
   (momentum closure) the computed flow's (paper Fig 6b).
 - outlet.png: weight fraction of each species leaving the outlet over time (paper Figs 9, 12).
 - snapshots.png: material, flowing zone, velocity vectors and stagnant boundary at the report
-  times (paper Figs 8, 11).
+  times (paper Figs 8, 11; `figures_fields`).
 - against_base.png (a variant scene, `base:` set, whose base is run too): its outlet curves and
   mass flow against the base scene's (e.g. the momentum closure against the kinematic one).
+
+Each of the line figures has a function that returns the curves it draws (`boundary_curves`,
+`width_curves`), so that tests check data, not looks.
 """
 
 from pathlib import Path
 
 import h5py
-import matplotlib
+import numpy as np
+import yaml
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
-
-
-def _read(path):
-    with h5py.File(path, "r") as f:
-        st = {k: f["stagnant"][k][()] for k in f["stagnant"]}
-        st.update(dict(f["stagnant"].attrs))
-        params = yaml.safe_load(f["case"].attrs["parameters_yaml"])
-        grid = {k: f["grid"][k][()] for k in ("r_faces", "z_faces")}
-    return st, params, grid
+from continuum.io.figures_common import (
+    boundary_at,
+    hopper_dimensions,
+    hopper_outline,
+    inside_hopper,
+    plt,
+    read_scene,
+    save,
+)
+from continuum.io.figures_fields import plot_composition, plot_snapshots
 
 
-def _hopper_outline(params):
-    g = params["geometry"]
-    R, Hc, Hcon = 0.5 * g["cylinder_diameter_m"], g["cylinder_height_m"], g["cone_height_m"]
-    r_out = 0.5 * g["outlet_diameter_m"]
-    if Hcon == 0:
-        return [r_out, R, R], [0, 0, Hc]
-    return [r_out, R, R], [0, Hcon, Hcon + Hc]
+def boundary_curves(h5_path):
+    """What boundaries.png draws: ([{time_s, label, boundary (r, z), surface (r, z)}], line L
+    (r, z), L's label), in m. Free surfaces and L are clipped to the inside of the hopper (NaN
+    below its floor or cone): the model's crater is a cone whose apex ends below the outlet.
 
-
-def _save(fig, png_path):
-    fig.tight_layout()
-    Path(png_path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
+    L is the final stagnant zone (paper Figs 7b, 10b): the free surface once no more material
+    can leave, the repose line through the outlet edge, z = (r - r_o) tan(phi). A cone steeper
+    than the repose angle lies above it everywhere: the hopper drains completely, no L is drawn."""
+    st, params, _ = read_scene(h5_path)
+    t_end = st["discharge_end_s"]
+    curves = []
+    for k, t in enumerate(st["boundary_times"]):
+        label = f"{t:g} s" + (" (after the end)" if t > t_end * (1.0 + 1e-9) else "")
+        curves.append({"time_s": float(t), "label": label, "boundary": boundary_at(st, t),
+                       "surface": inside_hopper(params, st["surface_r"], st["surface_height"][k])})
+    phi_deg = params["mixture"]["angle_of_repose_deg"]
+    R, r_out, _, _ = hopper_dimensions(params)
+    r = np.linspace(r_out, R, 101)
+    line = inside_hopper(params, r, (r - r_out) * np.tan(np.radians(phi_deg)))
+    if np.isfinite(line[1]).sum() > 1:
+        label = (f"L: final stagnant zone at {t_end:.3g} s\n(repose {phi_deg:g}° from the "
+                 "outlet edge)")
+    else:                              # at most the outlet edge itself: no line
+        line = (line[0], np.full_like(line[1], np.nan))
+        label = (f"no L: the cone is steeper than\nthe repose angle ({phi_deg:g}°); "
+                 f"drains by {t_end:.3g} s")
+    return curves, line, label
 
 
 def plot_boundaries(h5_path, png_path):
-    st, params, _ = _read(h5_path)
-    fig, ax = plt.subplots(figsize=(5.0, 6.0))
-    wr, wz = _hopper_outline(params)
+    _, params, _ = read_scene(h5_path)
+    curves, line, line_label = boundary_curves(h5_path)
+    fig, ax = plt.subplots(figsize=(5.6, 6.0))
+    wr, wz = hopper_outline(params)
     ax.plot(wr, wz, "k-", lw=2)
+    ax.plot([0.0, 0.0], [0.0, wz[-1]], "k-.", lw=0.6)
     cmap = plt.get_cmap("viridis")
-    times = st["boundary_times"]
-    for k, t in enumerate(times):
-        colour = cmap(k / max(len(times) - 1, 1))
-        r_b = st["boundary_radius"][k]
-        surf = st["surface_height"][k]
-        below = (st["boundary_z"] <= np.interp(r_b, st["surface_r"], surf) + 1e-9) & (r_b > 0.0)
-        ax.plot(r_b[below], st["boundary_z"][below], color=colour, lw=1.2, label=f"{t:g} s")
-        ax.plot(st["surface_r"], surf, color=colour, lw=0.8, ls="--")
-    phi = np.radians(params["mixture"]["angle_of_repose_deg"])
-    r_out = 0.5 * params["geometry"]["outlet_diameter_m"]
-    rr = np.linspace(r_out, wr[-1], 50)
-    ax.plot(rr, (rr - r_out) * np.tan(phi), "r:", lw=1.5, label="final (L)")
+    for k, c in enumerate(curves):
+        colour = cmap(k / max(len(curves) - 1, 1))
+        ax.plot(*c["boundary"], color=colour, lw=1.2, label=c["label"])
+        ax.plot(*c["surface"], color=colour, lw=0.8, ls="--")
+    if np.isfinite(line[1]).any():
+        ax.plot(*line, "r:", lw=1.8, label=line_label)
+    else:
+        ax.plot([], [], " ", label=line_label)
     ax.set_xlabel("r (m)")
     ax.set_ylabel("z (m)")
     ax.set_aspect("equal")
     ax.set_title(f"{params['name']}: stagnant-zone boundary (solid)\nand free surface (dashed)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    _save(fig, png_path)
+    save(fig, png_path)
 
 
-def plot_width(h5_path, png_path):
-    """The stagnant-zone model's flowing-zone width at the tracked level (paper Fig 6b's
-    Nedderman curve) and, with the momentum closure, the computed flow's (speed above 1e-3 of
-    the outlet speed; paper Fig 6b's PHYSICA curve)."""
-    st, params, _ = _read(h5_path)
-    fig, ax = plt.subplots(figsize=(5.0, 3.5))
-    ax.plot(st["series_time"], st["width"], "b-", label="stagnant-zone model")
+def width_curves(h5_path):
+    """What width.png draws, m and s: {model: (t, w), flow: (t, w) of the momentum flow or None,
+    crater: (t, crater diameter at z) from the moment the crater's apex passes below z
+    (`apex_below_s`, None if it never does), crater_s: the moment the crater's diameter reaches
+    the model's width (None if it does not), tracked_until_s: the last time the model's width
+    is defined}.
+
+    The tracked level z holds a stagnant annulus until the free surface at the wall drops below
+    it (the model's width is NaN from then). Once the crater's apex has passed below z, the
+    level is open to the air from the axis out to the crater surface, r_c = (z - z_a(t)) /
+    tan(phi); when r_c reaches the stagnant boundary, the crater eats into the stagnant annulus
+    (its material avalanches down the crater surface), which the model counts as flowing
+    (T_c = min(T_sink, T_crater)): from then on its width is the crater's diameter 2 r_c, which
+    grows to the hopper's diameter instead of following the channel."""
+    st, params, _ = read_scene(h5_path)
+    z, t, w = st["width_height_m"], st["series_time"], st["width"]
+    apex = st["crater_apex_height"]
+    valid = np.isfinite(w)
+    tracked_until = float(t[valid][-1]) if valid.any() else None
+    below = np.flatnonzero(apex < z)
+    apex_below = crater_s = None
+    crater = (np.zeros(0), np.zeros(0))
+    if below.size and below[0] > 0 and tracked_until is not None:
+        k = below[0]
+        apex_below = float(np.interp(z, [apex[k], apex[k - 1]], [t[k], t[k - 1]]))
+        wr, wz = hopper_outline(params)
+        wall = 2.0 * float(np.interp(z, wz, wr))
+        tan_phi = np.tan(np.radians(params["mixture"]["angle_of_repose_deg"]))
+        keep = (t >= apex_below) & (t <= tracked_until)
+        t_c = t[keep]
+        d_c = np.minimum(2.0 * (z - apex[keep]) / tan_phi, wall)
+        crater = (np.concatenate([[apex_below], t_c]), np.concatenate([[0.0], d_c]))
+        gap = d_c - w[keep]
+        reached = np.flatnonzero(gap >= 0.0)
+        if reached.size:
+            j = reached[0]
+            crater_s = float(t_c[j]) if j == 0 else float(
+                np.interp(0.0, [gap[j - 1], gap[j]], [t_c[j - 1], t_c[j]]))
+    flow = None
     with h5py.File(h5_path, "r") as f:
         if "flow" in f:
             # from the moment the channel reaches the surface: before it, the whole fill
             # creeps above the threshold while the pseudo-viscosity sets in, and there is no
             # flowing zone to compare
-            t, w = f["flow/time"][()], f["flow/width"][()]
-            shown = t > st["channel_reaches_surface_s"]
-            ax.plot(t[shown], w[shown], "r.", ms=2,
-                    label="momentum flow (|u| > 1e-3 outlet speed)")
-            ax.legend(fontsize=7, loc="lower right")
+            tf, wf = f["flow/time"][()], f["flow/width"][()]
+            shown = tf > st["channel_reaches_surface_s"]
+            flow = (tf[shown], wf[shown])
+    return {"model": (t, w), "flow": flow, "crater": crater, "apex_below_s": apex_below,
+            "crater_s": crater_s, "tracked_until_s": tracked_until}
+
+
+def plot_width(h5_path, png_path):
+    """The stagnant-zone model's flowing-zone width at the tracked level (paper Fig 6b's
+    Nedderman curve) and, with the momentum closure, the computed flow's (speed above 1e-3 of
+    the outlet speed; paper Fig 6b's PHYSICA curve). Shaded: the span in which the crater's
+    opening at the level sets the model's width (`width_curves`)."""
+    st, params, _ = read_scene(h5_path)
+    c = width_curves(h5_path)
+    fig, ax = plt.subplots(figsize=(5.6, 3.9))
+    ax.plot(*c["model"], "b-", label="stagnant-zone model")
+    if c["flow"] is not None:
+        ax.plot(*c["flow"], "r.", ms=2, label="momentum flow (|u| > 1e-3 outlet speed)")
+    if c["apex_below_s"] is not None:
+        ax.plot(*c["crater"], color="0.35", ls=":", lw=1.2,
+                label=f"crater diameter at z (apex below z from {c['apex_below_s']:.3g} s)")
+    if c["crater_s"] is not None:
+        ax.axvspan(c["crater_s"], c["tracked_until_s"], color="0.88", zorder=0,
+                   label=f"from {c['crater_s']:.3g} s the crater reaches the stagnant zone:\n"
+                         "width = crater diameter (surface avalanches)")
+    if c["tracked_until_s"] is not None:
+        ax.axvline(c["tracked_until_s"], color="k", lw=0.8, ls="--",
+                   label=f"{c['tracked_until_s']:.3g} s: free surface below z at the wall")
+    ax.legend(fontsize=6.5, loc="lower right")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("flowing-zone width (m)")
     ax.set_title(f"{params['name']}: width at z = {st['width_height_m']:.3g} m")
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3)
-    _save(fig, png_path)
+    save(fig, png_path)
 
 
 def _outlet_curves(f):
@@ -138,7 +208,7 @@ def plot_outlet(h5_path, png_path):
         ax.set_xlabel("t (s)")
         ax.set_title(f"{name}: outlet")
         ax.grid(alpha=0.3)
-        _save(fig, png_path)
+        save(fig, png_path)
 
 
 def plot_against_base(h5_path, base_h5_path, png_path):
@@ -175,57 +245,18 @@ def plot_against_base(h5_path, base_h5_path, png_path):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
-    _save(fig, png_path)
+    save(fig, png_path)
 
 
-def plot_snapshots(h5_path, png_path, max_panels=4):
-    """Material (grey: flowing light, stagnant dark), velocity vectors and the model's stagnant
-    boundary at up to `max_panels` report times."""
-    st, params, grid = _read(h5_path)
-    with h5py.File(h5_path, "r") as f:
-        keys = sorted(f["snapshots"]) if "snapshots" in f else []
-        pick = [keys[int(round(x))] for x in np.linspace(0, len(keys) - 1, min(max_panels, len(keys)))] if keys else []
-        snaps = [{k: f["snapshots"][key][k][()] for k in f["snapshots"][key]} | dict(f["snapshots"][key].attrs)
-                 for key in pick]
-    fig, axes = plt.subplots(1, max(len(snaps), 1), figsize=(2.6 * max(len(snaps), 1), 4.6), squeeze=False)
-    rf, zf = grid["r_faces"], grid["z_faces"]
-    rc, zc = 0.5 * (rf[1:] + rf[:-1]), 0.5 * (zf[1:] + zf[:-1])
-    wr, wz = _hopper_outline(params)
-    for ax, snap in zip(axes[0], snaps):
-        shade = np.where(snap["material_fraction"] > 0.5, np.where(snap["flowing"] > 0, 0.75, 0.35), 1.0)
-        ax.pcolormesh(rf, zf, shade, cmap="gray", vmin=0, vmax=1, shading="flat")
-        # the material's velocity (paper Figs 8, 11): the momentum closure also moves the air
-        # over the crater, often faster than the material, which would set the arrows' scale
-        material = snap["material_fraction"] > 0.5
-        speed = np.where(material, np.hypot(snap["u_r"], snap["u_z"]), 0.0)
-        vmax = speed.max() if speed.max() > 0 else 1.0
-        # arrow length ~ sqrt(|u|): the channel above the orifice moves 10-100x slower than the
-        # orifice itself, and linear arrows would show the orifice only
-        scale = np.sqrt(speed / vmax) / np.where(speed > 0.0, speed, 1.0)
-        ax.quiver(rc, zc, snap["u_r"] * scale, snap["u_z"] * scale, scale=8, width=0.01,
-                  color="tab:blue")
-        k = int(np.argmin(np.abs(st["boundary_times"] - snap["time_s"])))
-        r_b = st["boundary_radius"][k]
-        ax.plot(r_b[r_b > 0], st["boundary_z"][r_b > 0], "k-", lw=1.2)
-        ax.plot(wr, wz, "k-", lw=2)
-        ax.set_title(f"t = {snap['time_s']:.3g} s\nmaterial max |u| = {vmax:.2g} m/s", fontsize=8)
-        ax.set_aspect("equal")
-        ax.set_xlabel("r (m)")
-    axes[0][0].set_ylabel("z (m)")
-    fig.suptitle(f"{params['name']}: material (light: flowing, dark: stagnant), its velocity "
-                 "(arrow length ~ sqrt |u|), stagnant-zone model's boundary", fontsize=9)
-    _save(fig, png_path)
+PLOTS = {"composition": plot_composition, "boundaries": plot_boundaries, "width": plot_width,
+         "outlet": plot_outlet, "snapshots": plot_snapshots}
+FIGURES = list(PLOTS)   # what plot_scene writes, `<name>.png` each (continuum/rules.smk)
 
 
 def plot_scene(h5_path, out_dir):
     """All figures of a scene into `out_dir`; returns their paths."""
-    out_dir = Path(out_dir)
-    paths = [out_dir / f"{n}.png" for n in FIGURES]
-    plot_boundaries(h5_path, paths[0])
-    plot_width(h5_path, paths[1])
-    plot_outlet(h5_path, paths[2])
-    plot_snapshots(h5_path, paths[3])
+    paths = []
+    for name, plot in PLOTS.items():
+        paths.append(Path(out_dir) / f"{name}.png")
+        plot(h5_path, paths[-1])
     return paths
-
-
-FIGURES = ["boundaries", "width", "outlet", "snapshots"]

@@ -25,6 +25,7 @@ from continuum.kinematic.velocity import (
     SMALL_CELL,
     build_material_tables,
     channel_fluxes,
+    channel_top,
     face_critical_times,
     face_openings,
     material_at,
@@ -91,7 +92,9 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
                 continue
             break
         if stop in {float(x) for x in snapshot_times}:
-            snaps[stop] = snapshot(m, M, flowing, F_r, F_z, gamma, grid)
+            shown_F_z = outlet_avalanche_flux(F_z, M, flowing, tables.full, grid.outlet_area,
+                                              rec_t[:n_rec], rec_out[:n_rec])
+            snaps[stop] = snapshot(m, M, flowing, F_r, shown_F_z, gamma, grid)
         if progress is not None:
             progress(t, end_time)
     times, outlet, limit_codes = rec_t[:n_rec].copy(), rec_out[:n_rec].copy(), rec_limit[:n_rec]
@@ -103,6 +106,28 @@ def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times
              "median_step_s": float(np.median(steps)) if n_rec else 0.0,
              "cfl": tp["cfl"], "segregation_kernels_run": bool(segregating)}
     return DischargeResult(times, outlet, initial, m, snaps, stats)
+
+
+def outlet_avalanche_flux(F_z, M, flowing, full, outlet_area, step_times, step_volume):
+    """The axial face fluxes (m^3/s) a snapshot shows after the step that ends at
+    `step_times[-1]`: the channel's `F_z`, and, once the crater apex has reached the outlet row,
+    the outflow of that step through the outlet face.
+
+    In that last phase (scene 6.2: from about 53 s to the end at 57.6 s) no axis cell is full
+    any more (`channel_top` -1): there is no channel, every channel flux is zero, and the volume
+    the crater uncovers goes straight out through the outlet (`species.transport`, an avalanche
+    down the crater surface into the orifice). A snapshot built from the channel fluxes alone
+    then shows a material at rest while about Q still leaves (6.2 at 55 s: 1.5 kg/s). The outlet
+    face is given the step's outflow (m^3 per step / step length, shared over the outlet rings
+    by area, downward) so that the outlet cells show the speed at which the material leaves;
+    the avalanche along the crater surface has no velocity in this closure and none is shown."""
+    if channel_top(M, full, flowing) >= 0 or step_times.shape[0] == 0:
+        return F_z
+    step = step_times[-1] - (step_times[-2] if step_times.shape[0] > 1 else 0.0)
+    rate = step_volume[-1].sum() / step
+    shown = F_z.copy()
+    shown[0] = -rate * outlet_area / outlet_area.sum()
+    return shown
 
 
 def kinematic_step_fields(case, grid, model, t, dt):
