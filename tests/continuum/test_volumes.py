@@ -225,3 +225,21 @@ def test_straddling_cell_in_a_cone_gets_the_overlap_blend():
     assert straddle.sum() >= 8
     np.testing.assert_allclose(c[0][some], (inner / np.where(some, filled, 1.0))[some], atol=1e-11)
     np.testing.assert_allclose(c[1][some], 0.5 * (1.0 - c[0][some]), atol=1e-12)
+
+
+@pytest.mark.parametrize("level", [1, 2])
+def test_conical_heap_fill_mean_is_hand_computed(level):
+    """Scene 6.3: equal-width compartments r < s R(z) in the cone and the cylinder hold s^2 of
+    each level, so s^2 V_below of the fill below the rim; in the heap (a cone of radius R and
+    height H = R tan(phi)) the part inside s R is pi R^2 H (s^2 - 2 s^3 / 3) by hand. The fill's
+    mean is the compartments' mean weighted by those volumes: 0.33107, 0.33331, 0.33562 (not the
+    1/3 of a cylinder's ring areas that the scene's rows were chosen for)."""
+    case = load_case(scene_path("conical_ternary_6_3"), {"mesh.refinement": level})
+    R, Hc, Hcyl, rb = 0.4, 0.65, 0.75, 0.0375
+    H = R * np.tan(case.repose_angle)
+    below = np.pi * Hc / 3 * (R**2 + R * rb + rb**2) + np.pi * R**2 * Hcyl
+    s = np.arange(6) / 5.0
+    volumes = np.diff(s**2 * below + np.pi * R**2 * H * (s**2 - 2 * s**3 / 3))
+    rows = np.array(case.params["fill"]["compartment_weight_fractions"])
+    exact = volumes @ rows / volumes.sum()
+    np.testing.assert_allclose(fill_mean(case)[0], exact, rtol=1e-8)
