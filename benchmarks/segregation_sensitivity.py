@@ -50,7 +50,7 @@ def outlet_curve(h5):
 
 
 def run(scene, overrides, workdir, tag):
-    h5 = Path(workdir) / f"{tag}.h5"
+    h5 = Path(workdir) / tag / f"{tag}.h5"       # one folder per result (continuum.run)
     summary = run_scene(REPO / "cases" / f"{scene}.yaml", h5, Path(workdir) / f"{tag}.json",
                         overrides=overrides)
     t, w = outlet_curve(h5)

@@ -2,16 +2,23 @@
 
     python -m continuum run CASE.yaml [--out RESULT.h5] [--summary summary.json] [--set key=value ...]
                                             also writes RESULT.xdmf (ParaView) and outlet.csv
-                                            (the outlet stream, a row per sample interval)
-    python -m continuum check CASE.yaml     validate a scene file and print the merged parameters
+                                            (the outlet stream, a row per sample interval); one
+                                            folder holds one scene's result
+    python -m continuum check CASE.yaml     validate a scene file (and the coefficient file it
+                                            reads), print the merged parameters and warnings
     python -m continuum figures RESULT.h5 OUT_DIR
     python -m continuum against-base RESULT.h5 BASE_RESULT.h5 OUT.png
                                             a variant scene's outlet curves against its base's
+
+Warnings (a scene that runs but should not run silently) and the run's expected cost go to
+stderr before the work starts. Exit codes: 0 done, 2 a bad scene (the message names the field),
+130 interrupted (Ctrl-C: one line, nothing half-written).
 """
 
 import argparse
 import os
 import sys
+from pathlib import Path
 
 # One BLAS thread unless the caller says otherwise (before numpy loads OpenBLAS): the momentum
 # closure's band solves are too small to gain from threads, and two runs side by side on two
@@ -24,7 +31,7 @@ import yaml  # noqa: E402
 from common import yaml12  # noqa: E402
 from common.progress import ProgressBar  # noqa: E402
 from continuum.errors import CaseError  # noqa: E402
-from continuum.io.case import load_case  # noqa: E402
+from continuum.io.case import case_warnings, load_case  # noqa: E402
 
 
 def _overrides(pairs):
@@ -36,6 +43,21 @@ def _overrides(pairs):
             raise CaseError(f"--set {pair!r}: expected KEY=VALUE, e.g. --set discharge.flow_rate_m3_s=3e-3")
         out[key.strip()] = yaml12.scalar(value)
     return out
+
+
+def check_coefficients(case):
+    """The segregation coefficients a run of the scene would use, resolved and checked as it
+    would (`species.coefficients.scene_coefficients`: the material's coefficient file with
+    physics.coefficients: file, or scaled without values in the scene; its CaseError is the usual
+    exit 2). Returns their warnings; a line on stderr names the file read."""
+    if not case.needs_transport:
+        return []
+    from continuum.species.coefficients import scene_coefficients
+    coefficients = scene_coefficients(case)
+    if "file" in coefficients.provenance:
+        print(f"coefficients: {coefficients.provenance['mode']}, read from "
+              f"{coefficients.provenance['file']}", file=sys.stderr)
+    return coefficients.warnings
 
 
 def time_loop_progress(label):
@@ -70,6 +92,9 @@ def closing_summary(summary, out):
         cross = {k: v for k, v in summary["outlet_crossing_times_s"].items() if v}
         lines.append("  outlet curves cross at       " + (", ".join(
             f"{k} {', '.join(f'{t:.1f}' for t in v)} s" for k, v in cross.items()) or "no crossing"))
+    if summary.get("warnings"):
+        lines.append(f"  warnings                     {len(summary['warnings'])}, printed before the "
+                     "run and listed in summary.json")
     lines.append(f"  wall time                    {summary['wall_time_s']:.2f} s")
     return "\n".join(lines)
 
@@ -99,17 +124,23 @@ def main(argv=None):
     against.add_argument("png")
     args = parser.parse_args(argv)
 
+    scene = Path(args.case).stem if hasattr(args, "case") else None
     try:
         if args.command == "check":
             case = load_case(args.case, _overrides(args.set))
+            warnings = case_warnings(case) + check_coefficients(case)
             print(yaml.safe_dump(case.params, sort_keys=False))
+            for text in warnings:
+                print(f"warning: {text}", file=sys.stderr)
             return 0
         if args.command == "run":
-            from continuum.run import run_scene
             case = load_case(args.case, _overrides(args.set))   # fail fast, before any import cost
+            scene = case.name
+            from continuum.run import SetupProgress, run_scene
             out = args.out or f"results/continuum/{case.name}/{case.name}.h5"
             summary = run_scene(args.case, out, args.summary, _overrides(args.set),
-                                progress=None if args.quiet else time_loop_progress(case.name))
+                                progress=None if args.quiet else time_loop_progress(case.name),
+                                setup=None if args.quiet else SetupProgress(case.name))
             print(closing_summary(summary, out))
             return 0
         if args.command == "figures":
@@ -125,6 +156,11 @@ def main(argv=None):
     except CaseError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        fresh = "\n" if sys.stderr.isatty() else ""         # after a bar drawn in place
+        what = f": nothing written for scene {scene}" if args.command == "run" else ""
+        print(f"{fresh}interrupted{what}", file=sys.stderr)
+        return 130
     return 1
 
 

@@ -3,18 +3,25 @@ compute what the scene asks for, and write the result file and summary.
 
     python -m continuum run cases/flat_binary_6_2.yaml --out results/continuum/flat_binary_6_2/flat_binary_6_2.h5
 
-Order of work: the case is validated first (nothing is written if it fails); results are written
-atomically at the very end.
+Order of work: the case is validated first, and a folder holding another scene's result is
+refused (nothing is written if either fails); warnings (`io.case.case_warnings`) and the run's
+cost (`io.run_estimate`) go to the log, stderr; the set-up and the run follow; the result files
+are written at the very end, whole or not at all (`io.results.publish`). Ctrl-C at any point
+leaves no file of the scene's result half-written (inside the time loop it takes effect when
+the numba kernel next returns: at most 2% of the run, the progress ticks).
 """
 
 import json
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from common.progress import ProgressBar
+from continuum.errors import CaseError
 from continuum.hopper.grid import build_grid
-from continuum.io.case import load_case
+from continuum.io.case import case_warnings, load_case
 from continuum.io.field_export import write_xdmf
 from continuum.io.outlet import (
     crossing_times,
@@ -23,8 +30,15 @@ from continuum.io.outlet import (
     segregation_index,
     weight_fractions,
 )
-from continuum.io.outlet_table import model_outlet, write_outlet_csv
-from continuum.io.results import write_result, write_summary
+from continuum.io.outlet_table import model_outlet, outlet_scene, write_outlet_csv
+from continuum.io.results import (
+    publish,
+    results_in_folder,
+    summary_scene,
+    write_result,
+    write_summary,
+)
+from continuum.io.run_estimate import estimate_run, kernel_cache_is_empty
 from continuum.kinematic.discharge import simulate_kinematic
 from continuum.momentum.closure import build_momentum_grid, simulate_momentum
 from continuum.momentum.discharge import discharge_end, flow_diagnostics
@@ -33,6 +47,7 @@ from continuum.stagnant.model import StagnantZoneModel, retained_material_expect
 
 BOUNDARY_HEIGHTS = 401   # samples of z for each stagnant-boundary curve
 RETAINED_FLOOR = 1e-9    # retained below this share of the fill: no retained composition (null)
+SETUP_PROGRESS_CELLS = 20_000   # set-up progress from this many cells (6.2 at 8x: 2 s of set-up)
 
 
 def build_model(case):
@@ -162,10 +177,9 @@ def grid_group(grid):
 
 
 def needs_transport(case):
-    """Species equations run for mixtures. With the kinematic closure a single-size scene's
-    outlet stream is the stagnant-zone model's discharge (Q until the end) and needs no
-    transport; with the momentum closure the flow itself is computed, so it always runs."""
-    return len(case.species) > 1 or case.params["physics"]["flow_closure"] == "momentum"
+    """Species equations run for mixtures (`io.case.Case.needs_transport`): not for a single size
+    with the kinematic closure, whose outlet stream is the stagnant-zone model's discharge."""
+    return case.needs_transport
 
 
 def scene_grid(case):
@@ -214,19 +228,22 @@ def scene_outlet(case, model, groups):
                         scene_end_time(case, model), case.params["report"]["n_times"] - 1)
 
 
-def discharge_results(case, grid, model, coefficients, snapshot_times, progress=None):
+def discharge_results(case, grid, model, coefficients, snapshot_times, progress=None,
+                      setup=None):
     """Run the flow closure with the species transport and sample the outlet.
-    Returns (groups, summary)."""
+    Returns (groups, summary). `setup`: a SetupProgress, or None."""
     end_time = scene_end_time(case, model)
     closure = case.params["physics"]["flow_closure"]
     if closure == "momentum":
         sampler = FlowSampler(np.linspace(0.0, end_time, case.params["report"]["n_times"]),
                               width_height(case), case.fill_solids_fraction)
+        if setup is not None:
+            setup.note("momentum closure: stress at rest, solver and its first factorisation")
         run = simulate_momentum(case, grid, model, coefficients, end_time, snapshot_times,
                                 progress, monitor=sampler, monitor_every=1)
     else:
         run = simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times,
-                                 progress)
+                                 progress, setup.bar("material tables") if setup else None)
     rho = bulk_density(case)
     edges, mass, rate = sample_outlet(run.times, run.outlet_volume, end_time,
                                       case.params["report"]["n_times"] - 1, rho)
@@ -299,35 +316,108 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
     return groups, summary
 
 
+class SetupProgress:
+    """Progress of a scene's set-up on stderr (`common.progress`): a line as each stage starts,
+    and a bar for the long one, the kinematic closure's material tables (a row at a time)."""
+
+    def __init__(self, label, stream=None):
+        self.label, self.stream = label, stream
+
+    def note(self, text):
+        ProgressBar(self.label, stream=self.stream).note(text)
+
+    def bar(self, text):
+        """The callback of a stage: `bar(fraction)`."""
+        bar = ProgressBar(f"{self.label} {text}", stream=self.stream)
+        return lambda fraction: bar(fraction)
+
+
+def say(text):
+    """A line of the run's log, stderr (warnings, the cost estimate)."""
+    print(text, file=sys.stderr, flush=True)
+
+
+def result_paths(out_h5, summary_json=None):
+    """The files of a scene's result: (HDF5, XDMF, outlet.csv, summary.json)."""
+    h5 = Path(out_h5)
+    summary = Path(summary_json) if summary_json else h5.with_name("summary.json")
+    return h5, h5.with_suffix(".xdmf"), h5.with_name("outlet.csv"), summary
+
+
+def refuse_another_scenes_result(case, paths):
+    """One folder holds one result. outlet.csv and summary.json keep their names (they are the
+    workflow's outputs, results/continuum/<scene>/), so a second result written with --out into
+    the folder of a first would overwrite them without a word, and leave the first's HDF5 file
+    beside the second's summary. Refused, before any work, when the folder holds another result
+    file (an HDF5 file of this stage under another name), or when summary.json or outlet.csv
+    there belong to another scene (summary.json's "scene", outlet.csv's scene column; a table
+    older than that column names no scene and leaves it to the summary); a summary.json this
+    stage did not write is refused too. Rerunning a scene into its own folder replaces its result."""
+    h5, _, outlet_csv, summary = paths
+    fix = (f"give each result a folder of its own (e.g. --out {h5.parent / case.name / h5.name}), "
+           "or remove those files first")
+    others = {name: scene for name, scene in results_in_folder(h5.parent).items() if name != h5.name}
+    if others:
+        name, scene = next(iter(others.items()))
+        raise CaseError(f"{h5.parent} holds the result {name} of scene {scene!r}; writing "
+                        f"{h5.name} of scene {case.name!r} there would overwrite that result's "
+                        f"outlet.csv and summary.json: {fix}")
+    for path, owner in ((summary, summary_scene), (outlet_csv, outlet_scene)):
+        scene = owner(path) if path.exists() else case.name
+        if scene == case.name or (scene is None and path == outlet_csv):
+            continue
+        holder = f"the result of scene {scene!r}" if scene else "no scene's summary"
+        raise CaseError(f"{path} holds {holder}; writing scene {case.name!r} there would "
+                        f"overwrite it: {fix}")
+
+
 def run_scene(case_path, out_h5, summary_json=None, overrides=None, coefficient_file=None,
-              progress=None):
+              progress=None, setup=None):
     """Run a scene end to end and write its results. Returns the summary dict (what
-    summary.json holds) with the wall times (s) added."""
+    summary.json holds) with the wall times (s) added. `progress(t, end)`: the time loop's
+    callback; `setup`: a SetupProgress for the set-up, or None (quiet)."""
     start = time.perf_counter()
+    cold_cache = kernel_cache_is_empty()
     case = load_case(case_path, overrides)
+    paths = result_paths(out_h5, summary_json)
+    refuse_another_scenes_result(case, paths)
     coefficients = scene_coefficients(case, coefficient_file) if needs_transport(case) else None
+    warnings = case_warnings(case) + (coefficients.warnings if coefficients else [])
+    for text in warnings:
+        say(f"warning: {text}")
+    model = build_model(case)          # crater tables: 1200 apex heights, any mesh (0.5 s)
+    estimate = estimate_run(case, model, coefficients, scene_end_time(case, model), cold_cache)
+    for line in estimate.text().splitlines():
+        say(f"{case.name}: {line}")
+    if estimate.cells < SETUP_PROGRESS_CELLS:
+        setup = None
+    if setup is not None:
+        setup.note("grid: cut-cell volumes and face areas")
     grid = scene_grid(case)
     n_z, n_r = grid.shape
-    model = build_model(case)
+    if setup is not None:
+        setup.note(f"T_c at {grid.volume.size:,} cell centroids, stagnant-zone boundaries")
     groups, summary = stagnant_results(case, grid, model)
     groups.update(grid_group(grid))
     if needs_transport(case):
         times = groups["stagnant"]["boundary_times"][0]
-        g2, s2 = discharge_results(case, grid, model, coefficients, times, progress)
+        g2, s2 = discharge_results(case, grid, model, coefficients, times, progress, setup)
         groups.update(g2)
         summary.update(s2)
     summary = {"scene": case.name, **summary, "mesh_n_r": n_r, "mesh_n_z": n_z,
-               "flow_closure": case.params["physics"]["flow_closure"]}
+               "flow_closure": case.params["physics"]["flow_closure"], "warnings": warnings}
     # Wall times go to the HDF5 file and the closing lines, not to summary.json: the summary is
     # kept in git, and the same input must give the same file.
     timing = {"wall_time_s": time.perf_counter() - start}
     if "solver" in groups:
         timing["transport_wall_time_s"] = json.loads(groups["solver"]["statistics_json"])["wall_time_s"]
     groups["timing"] = {"timing_json": json.dumps(timing)}
-    write_result(out_h5, case, groups)
-    write_xdmf(out_h5)
-    write_outlet_csv(Path(out_h5).with_name("outlet.csv"), *scene_outlet(case, model, groups),
-                     case.species)
-    summary_json = summary_json or Path(out_h5).with_name("summary.json")
-    write_summary(summary_json, summary)
+    h5, xdmf, outlet_csv, summary_path = paths
+    outlet = scene_outlet(case, model, groups)
+    attrs = {"warnings_json": json.dumps(warnings)}
+    publish([(h5, lambda path: write_result(path, case, groups, attrs)),
+             (xdmf, lambda path: write_xdmf(path.with_name(h5.name), path)),
+             (outlet_csv, lambda path: write_outlet_csv(path, *outlet, case.species, case.name)),
+             (summary_path, lambda path: write_summary(path, summary))],
+            manifest=summary_path, tag=h5.stem)
     return {**summary, **timing}

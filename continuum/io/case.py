@@ -12,6 +12,7 @@ allowed range. Nothing is computed or written before it passes.
 """
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,6 +43,9 @@ def _check_fractions(source, path, fractions, n_species):
 
 def _cross_checks(source, p):
     g, m, fill, d = p["geometry"], p["mixture"], p["fill"], p["discharge"]
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", p["name"]) or p["name"].startswith("."):
+        _fail(source, "name", p["name"], "a plain name (letters, digits, '_', '-', '.', not "
+              "starting with '.'): it names the scene's result files and folder")
     if g["outlet_diameter_m"] >= g["cylinder_diameter_m"]:
         _fail(source, "geometry.outlet_diameter_m", g["outlet_diameter_m"],
               f"must be smaller than geometry.cylinder_diameter_m ({g['cylinder_diameter_m']} m)")
@@ -62,6 +66,13 @@ def _cross_checks(source, p):
         if len(m[key]) != n:
             _fail(source, f"mixture.{key}", m[key], f"one value per species in mixture.species ({n})")
     _check_fractions(source, "mixture.weight_fractions", m["weight_fractions"], n)
+    d_max = max(m["diameters_m"])
+    if g["outlet_diameter_m"] <= d_max:
+        # refused, not warned about: no grain could leave (an outlet under about 6 grain
+        # diameters may arch; that is a warning, `case_warnings`)
+        _fail(source, "geometry.outlet_diameter_m", g["outlet_diameter_m"],
+              f"wider than the largest grain (mixture.diameters_m up to {d_max} m): no grain "
+              "could leave through it")
     top = g["cone_height_m"] + g["cylinder_height_m"]
     if fill["rim_height_m"] is not None and fill["rim_height_m"] > top + 1e-12:
         _fail(source, "fill.rim_height_m", fill["rim_height_m"], f"must lie in (0, {top}] m (the top of the wall)")
@@ -175,6 +186,13 @@ class Case:
     def weight_fractions(self):
         return np.asarray(self.params["mixture"]["weight_fractions"])
 
+    @property
+    def needs_transport(self):
+        """Species equations run for mixtures. With the kinematic closure a single-size scene's
+        outlet stream is the stagnant-zone model's discharge (Q until the end) and needs no
+        transport; with the momentum closure the flow itself is computed, so it always runs."""
+        return len(self.species) > 1 or self.params["physics"]["flow_closure"] == "momentum"
+
 
 def _read_scene_file(path):
     source = str(path)
@@ -243,3 +261,137 @@ def load_case(path, overrides=None):
             node = node.setdefault(key, {})
         node[leaf] = value
     return Case(validate_case(raw, source), source)
+
+
+# -- scenes that run, but must not run silently ----------------------------------------------
+# Each is a warning, not a refusal: the run is well defined and finishes, but its answer is not
+# what the scene seems to ask. `case_warnings` names them; `python -m continuum check` prints
+# them, and a run writes them to its log (stderr) and to the `warnings` list of summary.json.
+FREE_FALL_MARGIN = 0.05       # a controlled Q above (1 + this) x the free-fall rate
+ARCHING_DIAMETERS = 6.0       # an outlet narrower than this many largest grain diameters
+OUTLET_CELLS = 1.0            # fewer grid cells than this across the outlet radius
+COMPOSITION_TOLERANCE = 0.01  # mixture.weight_fractions off the fill's mean by more than this
+
+
+def fill_mean_composition(case):
+    """Mean weight fractions (species order) of the initial fill, exact for the layouts of
+    `continuum.hopper.fill`. Compartments and table rows are functions of the relative radius
+    s = r / R(z). Below the rim (which lies in the cylinder) every cross-section is full, so it
+    holds them in the shares of its area, 2 s ds, whatever R(z) is: those shares weigh the volume
+    below the rim. A heap above the rim, of height H (1 - s) with H = R tan(repose), adds
+    2 pi R^2 H s (1 - s) ds. Compartments: exact shares; table: the midpoint rule on 4000 radii
+    (error below 1e-7 for rows linear in r). Uniform: mixture.weight_fractions."""
+    fill = case.params["fill"]
+    if fill["composition"] == "uniform":
+        return case.weight_fractions.astype(float)
+    h, surface = case.hopper, case.surface
+    R, Rb, Hc = h.cylinder_radius, h.cone_bottom_radius, h.cone_height
+    below = math.pi * R**2 * (surface.rim_height - Hc) + math.pi * Hc / 3.0 * (R**2 + R * Rb + Rb**2)
+    heap = math.pi * R**2 * (surface.apex_height - surface.rim_height) / 3.0
+    if fill["composition"] == "compartments":
+        rows = np.asarray(fill["compartment_weight_fractions"], float)
+        edges = np.linspace(0.0, 1.0, len(rows) + 1)
+        s = np.sqrt(edges) if fill["compartment_widths"] == "equal_area" else edges
+        weight = below * np.diff(s**2) + heap * np.diff(3.0 * s**2 - 2.0 * s**3)
+    else:
+        radii = np.asarray(fill["table_radius_m"], float)
+        table = np.asarray(fill["table_weight_fractions"], float)
+        n = 4000
+        s = (np.arange(n) + 0.5) / n
+        rows = np.column_stack([np.interp(s * R, radii, table[:, k]) for k in range(table.shape[1])])
+        weight = (below * 2.0 * s + heap * 6.0 * s * (1.0 - s)) / n
+    rows = rows / rows.sum(axis=1, keepdims=True)
+    return weight @ rows / weight.sum()
+
+
+def free_fall_warning(case):
+    """A controlled Q above the free-fall rate. A feeder can only hold a discharge back: it cannot
+    draw material faster than the orifice lets it fall out under gravity (the correlation
+    0.58 g^0.5 d_out^2.5 (tan a)^-0.35 of the paper, section 3), so such a discharge cannot happen
+    as set (a scene at 10.7x ran to the end without a word). Warned, not refused: the correlation
+    is itself uncertain by some tens of per cent, and the run is well defined (the kinematic
+    closure pulls Q whatever it is). The margin FREE_FALL_MARGIN: a rate rounded to two figures
+    may exceed the correlation by up to 5% (6.2 sets 2.8e-3 m3/s against its 2.7985e-3,
+    quick_binary_dem 5e-4 against 4.947e-4)."""
+    d = case.params["discharge"]
+    q, q_ff = case.flow_rate, case.free_fall_flow_rate
+    if d["mode"] != "controlled" or q <= (1.0 + FREE_FALL_MARGIN) * q_ff:
+        return None
+    return (f"discharge.flow_rate_m3_s = {q:.4g} m3 s-1 is {q / q_ff:.3g} x the free-fall rate "
+            f"{q_ff:.4g} m3 s-1 of this outlet (warned above {1.0 + FREE_FALL_MARGIN:g} x): a "
+            "feeder cannot draw material faster than it falls out of the orifice under gravity, "
+            "so this discharge cannot happen as set; the run goes on at the rate set.")
+
+
+def arching_warning(case):
+    """An outlet under ARCHING_DIAMETERS largest grain diameters. Below about 6 d a free-flowing
+    material forms stable arches over the orifice and the flow stops (the usual rule for a
+    free-flowing material: Beverloo, Leniger & van de Velde 1961 found their rate correlation to
+    hold above about 6 d; Nedderman 1992, ch. 10); the free-fall correlation also assumes grains
+    much smaller than the outlet (paper, section 3). The model knows no arches: it would discharge
+    regardless. Warned, not refused: arching below 6 d is likely, not certain (it is a matter of
+    probability, and a controlled discharge may be vibrated or agitated). An outlet not wider than
+    the largest grain is refused by `validate_case`."""
+    g, m = case.params["geometry"], case.params["mixture"]
+    D, d_max = g["outlet_diameter_m"], max(m["diameters_m"])
+    if D >= ARCHING_DIAMETERS * d_max:
+        return None
+    return (f"geometry.outlet_diameter_m = {D:g} m is {D / d_max:.3g} largest grain diameters "
+            f"(mixture.diameters_m up to {d_max:g} m), fewer than {ARCHING_DIAMETERS:g}: an outlet "
+            "this small may arch and stop the flow (the usual 6 d rule, after Beverloo et al. "
+            "1961), which the model does not represent.")
+
+
+def outlet_cells_warning(case):
+    """An outlet radius narrower than one grid cell. The outlet then opens part of one ring and
+    the channel's bottom, the cells the mixture leaves through, is not resolved, so the outlet
+    curves depend on the mesh more than elsewhere (issue 17 reports 10 wt%; measured here on scene
+    6.2 with a 0.03 m outlet, against a 2.3-cell reference: the largest difference in the coarse
+    fraction 3.3 wt% at 0.38 cells across the radius, 2.2 wt% at 0.76, 1.9 wt% at 1.5). Warned,
+    not refused: the run is consistent (every volume balance holds) and a coarse look may be
+    wanted; the message names the refinement that gives at least one, better two, cells across
+    the outlet radius."""
+    mesh = case.params["mesh"]
+    n_r, refinement = mesh["n_r"], mesh["refinement"]
+    R, r_out = case.hopper.cylinder_radius, case.hopper.outlet_radius
+    cells = r_out * n_r * refinement / R
+    if cells >= OUTLET_CELLS:
+        return None
+    one, two = (math.ceil(k * R / (n_r * r_out) - 1e-9) for k in (1.0, 2.0))
+    return (f"geometry.outlet_diameter_m = {2 * r_out:g} m: its radius spans {cells:.2f} grid "
+            f"cells of dr = {R / (n_r * refinement):.4g} m (mesh.n_r = {n_r} x mesh.refinement = "
+            f"{refinement}), fewer than {OUTLET_CELLS:g}: the outlet is not resolved and the outlet "
+            f"curves depend on the mesh; mesh.refinement = {one} gives at least one cell across the outlet radius, "
+            f"{two} at least two (or mesh.n_r = {n_r * one}, {n_r * two}).")
+
+
+def composition_warning(case):
+    """mixture.weight_fractions that contradict the fill's mean composition. A compartment or
+    table fill ignores them, but the kinematic constant B (the number-mean diameter, paper
+    section 3) is computed from them unless discharge.kinematic_constant_m sets it, so the two
+    halves of one scene would describe two mixtures. Warned, not refused: B depends on them
+    weakly (6.2: 1 wt% more coarse moves B by 0.3%) and the fill is what the scene spells out."""
+    fill = case.params["fill"]
+    if fill["composition"] == "uniform":
+        return None
+    w, mean = case.weight_fractions.astype(float), fill_mean_composition(case)
+    dev = float(np.abs(w - mean).max())
+    if dev <= COMPOSITION_TOLERANCE:
+        return None
+    m, d = case.params["mixture"], case.params["discharge"]
+    if d["kinematic_constant_m"] is None:
+        uses = (f"the kinematic constant B is computed from them ({case.B:.4g} m, against "
+                f"{number_mean_diameter(m['diameters_m'], mean):.4g} m from the fill's mean)")
+    else:
+        uses = "they describe another mixture than the fill (B is set by discharge.kinematic_constant_m)"
+    return (f"mixture.weight_fractions = {[round(float(x), 6) for x in w]} differ from the mean "
+            f"composition of the fill (fill.composition: {fill['composition']}, "
+            f"{[round(float(x), 4) for x in mean]}) by {dev:.3g}, more than "
+            f"{COMPOSITION_TOLERANCE:g}: the fill ignores mixture.weight_fractions, but {uses}.")
+
+
+def case_warnings(case):
+    """Sentences, each naming the field, its value and the threshold, for what in a valid scene
+    should not run silently (the four `*_warning` functions above). Empty when none."""
+    checks = (free_fall_warning, arching_warning, outlet_cells_warning, composition_warning)
+    return [text for text in (check(case) for check in checks) if text]

@@ -9,13 +9,21 @@ intervals as the HDF5 group /outlet):
     mass_flow_<species>_kg_s    the same per species
     weight_fraction_<species>   the species' share of the interval's mass, 1; empty where
                                 nothing leaves in the interval
+    scene                       the scene's name, on every row, so that a table says which
+                                scene it is wherever it is copied to; a column rather than a
+                                comment line, which numpy's genfromtxt(names=True), pandas'
+                                read_csv and spreadsheets would all take for the header. It is
+                                the last column: the numbers keep their places.
 
 Masses are the material's (solids density x the fill's solids fraction x the bulk volume
 that leaves), as in the HDF5 file. A single-size scene with the kinematic closure runs no transport: its
 outlet stream is the stagnant-zone model's, Q until the model's end of discharge and nothing
 after (`model_outlet`). The file is written under a temporary name and renamed when complete.
+`read_outlet_csv` reads it back (and a table written before the scene column, scene None).
 """
 
+import csv
+import io
 
 import numpy as np
 
@@ -46,9 +54,36 @@ def outlet_columns(edges, mass, species):
     return names, rows
 
 
-def write_outlet_csv(path, edges, mass, species):
-    """Write the table (module docstring) to `path`."""
+def write_outlet_csv(path, edges, mass, species, scene):
+    """Write the table (module docstring) of scene `scene` to `path`."""
     names, rows = outlet_columns(edges, mass, species)
-    lines = [",".join(names)]
-    lines += [",".join("" if np.isnan(x) else f"{x:.9g}" for x in row) for row in rows]
-    write_text(path, "\n".join(lines) + "\n")
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(names + ["scene"])
+    writer.writerows(["" if np.isnan(x) else f"{x:.9g}" for x in row] + [scene] for row in rows)
+    write_text(path, out.getvalue())
+
+
+def read_outlet_csv(path):
+    """(scene, {column: array}) of an outlet table; an empty cell reads as NaN. scene is None for
+    a table written before the scene column (or an empty one)."""
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        rows = list(reader)
+    scene = None
+    if header and header[-1] == "scene":
+        header = header[:-1]
+        scene = rows[0][-1] if rows else None
+        rows = [row[:-1] for row in rows]
+    values = np.array([[float(x) if x else np.nan for x in row] for row in rows], float)
+    values = values.reshape(len(rows), len(header))
+    return scene, {name: values[:, k] for k, name in enumerate(header)}
+
+
+def outlet_scene(path):
+    """The scene an outlet table names, or None (no scene column, or unreadable)."""
+    try:
+        return read_outlet_csv(path)[0]
+    except (OSError, ValueError, StopIteration, IndexError):
+        return None

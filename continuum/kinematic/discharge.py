@@ -38,12 +38,15 @@ PROGRESS_TICKS = 50
 POSITIVITY_TOLERANCE = 1e-13  # relative to the largest cell volume: round-off, not a bound violation
 
 
-def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times=(), progress=None):
-    """Run the discharge to `end_time` (s). Returns a DischargeResult."""
+def simulate_kinematic(case, grid, model, coefficients, end_time, snapshot_times=(), progress=None,
+                       setup_progress=None):
+    """Run the discharge to `end_time` (s). Returns a DischargeResult. `progress(t, end_time)` is
+    called at the progress ticks, `setup_progress(fraction)` while the material tables are built."""
     start = time.perf_counter()
     tp = case.params["time"]
     max_step = tp["max_step_s"] if tp["max_step_s"] is not None else np.inf
-    tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle)
+    tables = build_material_tables(grid, case.hopper, case.surface, case.repose_angle,
+                                   setup_progress)
     tc = model.critical_time(grid.r_centroid, grid.z_centroid)
     tc_face = face_critical_times(model, grid)
     ring_volume = np.pi * (grid.r_faces[1:] ** 2 - grid.r_faces[:-1] ** 2) * grid.dz

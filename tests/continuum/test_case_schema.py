@@ -5,11 +5,12 @@ import copy
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 
 from continuum.errors import CaseError
-from continuum.io.case import case_files, load_case, validate_case
+from continuum.io.case import case_files, case_warnings, fill_mean_composition, load_case, validate_case
 from common.fields import REQUIRED
 from continuum.io.schema import SCHEMA
 from tests.conftest import REPO, SCENES, scene_path
@@ -246,3 +247,153 @@ def test_momentum_variant_of_each_paper_scene_differs_only_in_the_closure(name):
     assert differ == {"name", "base", "description", "physics"}
     assert {k for k in plain["physics"] if plain["physics"][k] != variant["physics"][k]} == \
         {"flow_closure"}
+
+
+# --- scenes that run but must not run silently: refused or warned about ------------------------
+
+def warnings_of(name="flat_binary_6_2", **overrides):
+    return case_warnings(load_case(scene_path(name), overrides))
+
+
+@pytest.mark.parametrize("name", SCENES + [f"{s}_momentum" for s in SCENES] + ["quick_binary_dem"])
+def test_the_shipped_scenes_have_no_warnings(name):
+    assert warnings_of(name) == []
+
+
+def test_a_controlled_rate_above_free_fall_is_warned_about():
+    """6.2's outlet lets 2.798e-3 m3/s fall out (0.58 g^0.5 d^2.5 with d = 0.075 m, g = 9.81);
+    10.7 x that ran to the end without a word."""
+    q_ff = 0.58 * 9.81**0.5 * 0.075**2.5
+    assert warnings_of(**{"discharge.flow_rate_m3_s": 1.04 * q_ff}) == []     # within 5%
+    [text] = warnings_of(**{"discharge.flow_rate_m3_s": 10.7 * q_ff})
+    assert text.startswith(f"discharge.flow_rate_m3_s = {10.7 * q_ff:.4g} m3 s-1 is 10.7 x the "
+                           f"free-fall rate {q_ff:.4g} m3 s-1 of this outlet (warned above 1.05 x)")
+    # free fall asks for no rate of its own
+    assert warnings_of(**{"discharge.mode": "free_fall", "discharge.flow_rate_m3_s": 1.0}) == []
+
+
+def test_an_outlet_under_six_grain_diameters_is_warned_about_and_under_one_refused():
+    # 6.2's coarse grains are 5.2 mm: 6 d = 31.2 mm; the rate scaled with the outlet (no
+    # free-fall warning) and the mesh fine enough for it (no cell warning)
+    small = {"geometry.outlet_diameter_m": 0.03, "discharge.flow_rate_m3_s": 2.5e-4,
+             "mesh.refinement": 2}
+    [text] = warnings_of(**small)
+    assert text.startswith("geometry.outlet_diameter_m = 0.03 m is 5.77 largest grain diameters "
+                           "(mixture.diameters_m up to 0.0052 m), fewer than 6: an outlet this "
+                           "small may arch")
+    assert warnings_of(**{**small, "geometry.outlet_diameter_m": 0.0313}) == []
+    raw = copy.deepcopy(raw_scene())
+    raw["geometry"]["outlet_diameter_m"] = 0.005
+    with pytest.raises(CaseError, match=r"geometry\.outlet_diameter_m = 0\.005 is not allowed: "
+                                        r"wider than the largest grain \(mixture\.diameters_m up "
+                                        r"to 0\.0052 m\)"):
+        validate_case(raw, "test.yaml")
+
+
+def test_an_outlet_narrower_than_a_cell_names_the_refinement_needed():
+    # 6.2: R = 0.275 m on 14 rings (dr = 19.6 mm), r_out = 37.5 mm spans 1.91 rings; on 6 rings
+    # 0.82: one ring needs 0.275 / 6 / 0.0375 = 1.22 -> refinement 2, two rings 2.44 -> 3
+    [text] = warnings_of(**{"mesh.n_r": 6})
+    assert text == ("geometry.outlet_diameter_m = 0.075 m: its radius spans 0.82 grid cells of "
+                    "dr = 0.04583 m (mesh.n_r = 6 x mesh.refinement = 1), fewer than 1: the "
+                    "outlet is not resolved and the outlet curves depend on the mesh; "
+                    "mesh.refinement = 2 gives at least one cell across the outlet radius, 3 at "
+                    "least two (or mesh.n_r = 12, 18).")
+    assert warnings_of(**{"mesh.n_r": 6, "mesh.refinement": 2}) == []
+    assert warnings_of(**{"mesh.n_r": 8}) == []                 # 1.09 cells
+
+
+def test_weight_fractions_that_contradict_the_fill_are_warned_about():
+    [text] = warnings_of(**{"mixture.weight_fractions": [0.5, 0.5]})
+    B_fill = 1.0 / (0.4 / 5.2e-3**3 + 0.6 / 2.6e-3**3) * (0.4 / 5.2e-3**2 + 0.6 / 2.6e-3**2)
+    B_file = 1.0 / (0.5 / 5.2e-3**3 + 0.5 / 2.6e-3**3) * (0.5 / 5.2e-3**2 + 0.5 / 2.6e-3**2)
+    assert text == ("mixture.weight_fractions = [0.5, 0.5] differ from the mean composition of "
+                    "the fill (fill.composition: compartments, [0.4, 0.6]) by 0.1, more than "
+                    "0.01: the fill ignores mixture.weight_fractions, but the kinematic constant "
+                    f"B is computed from them ({B_file:.4g} m, against {B_fill:.4g} m from the "
+                    "fill's mean).")
+    assert warnings_of(**{"mixture.weight_fractions": [0.409, 0.591]}) == []
+    [text] = warnings_of(**{"mixture.weight_fractions": [0.5, 0.5],
+                            "discharge.kinematic_constant_m": 3e-3})
+    assert text.endswith("they describe another mixture than the fill (B is set by "
+                         "discharge.kinematic_constant_m).")
+    # a uniform fill is mixture.weight_fractions itself
+    assert warnings_of(**{"mixture.weight_fractions": [0.5, 0.5], "fill.composition": "uniform"}) == []
+
+
+def brute_force_fill_mean(case, n=1500):
+    """The fill's mean composition by a midpoint sum over (r, z) of 2 pi r dr dz inside the hopper
+    and under the fill surface, each point taking the row of its relative radius r / R(z) as
+    `hopper.fill` lays it down: an independent check of the closed form."""
+    h, surface, fill = case.hopper, case.surface, case.params["fill"]
+    z = (np.arange(n) + 0.5) / n * surface.apex_height
+    s = (np.arange(n) + 0.5) / n
+    wall = h.wall_radius(z)
+    r = s[None, :] * wall[:, None]                                  # (z, s)
+    inside = z[:, None] <= surface.height(r)
+    weight = np.where(inside, r * wall[:, None], 0.0)               # 2 pi r dr dz, up to constants
+    if fill["composition"] == "compartments":
+        rows = np.asarray(fill["compartment_weight_fractions"])
+        share = s**2 if fill["compartment_widths"] == "equal_area" else s
+        c = rows[np.minimum((share * len(rows)).astype(int), len(rows) - 1)]   # (s, k)
+        c = np.broadcast_to(c[None], r.shape + (rows.shape[1],))
+    else:
+        radii, rows = np.asarray(fill["table_radius_m"]), np.asarray(fill["table_weight_fractions"])
+        c = np.stack([np.interp(s * h.cylinder_radius, radii, rows[:, k]) for k in range(rows.shape[1])], -1)
+        c = np.broadcast_to(c[None], r.shape + (rows.shape[1],))
+    return np.einsum("zs,zsk->k", weight, c) / weight.sum()
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("flat_binary_6_2", {}),
+    ("conical_ternary_6_3", {}),                                   # a heap on a cone
+    ("conical_ternary_6_3", {"fill.compartment_widths": "equal_area"}),
+    ("flat_binary_6_2", {"fill.surface": "heap", "fill.rim_height_m": 0.5}),
+    ("flat_binary_6_2", {"fill.composition": "table", "fill.table_radius_m": [0.0, 0.275],
+                         "fill.table_weight_fractions": [[0.1, 0.9], [0.7, 0.3]]}),
+])
+def test_fill_mean_composition_against_a_quadrature_of_the_fill(name, overrides):
+    case = load_case(scene_path(name), overrides)
+    assert fill_mean_composition(case) == pytest.approx(brute_force_fill_mean(case), abs=1e-4)
+
+
+def test_fill_mean_composition_of_the_paper_fills():
+    """6.2's compartments average 40/60 over the cross-section (its composition_source); 6.3's
+    heap adds fines-rich material near the axis to its ring-area mean of 1/3 each."""
+    assert fill_mean_composition(load_case(scene_path("flat_binary_6_2"))) == pytest.approx(
+        [0.4, 0.6], abs=1e-12)
+    coarse = fill_mean_composition(load_case(scene_path("conical_ternary_6_3")))[0]
+    assert 0.325 < coarse < 1.0 / 3.0
+
+
+def test_check_prints_the_warnings_and_exits_0(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "continuum", "check",
+                           str(scene_path("flat_binary_6_2")), "--set", "mesh.n_r=6"],
+                          cwd=REPO, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert yaml.safe_load(proc.stdout)["mesh"]["n_r"] == 6
+    assert proc.stderr.startswith("warning: geometry.outlet_diameter_m = 0.075 m: its radius "
+                                  "spans 0.82 grid cells")
+
+
+def test_check_reads_the_coefficient_file_a_scene_needs(tmp_path):
+    """physics.coefficients: file -- check reads results/coefficients/<material>.json (relative
+    to where it runs) as a run would: missing or broken, exit 2 naming the file, no traceback."""
+    args = [sys.executable, "-m", "continuum", "check", str(scene_path("flat_binary_6_2")),
+            "--set", "physics.coefficients=file"]
+    env = {**__import__("os").environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "results/coefficients/lytag_binary.json, which does not exist" in proc.stderr
+    folder = tmp_path / "results" / "coefficients"
+    folder.mkdir(parents=True)
+    (folder / "lytag_binary.json").write_text('{"species": {"coarse": ')       # truncated
+    proc = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith("error: ") and "lytag_binary.json" in proc.stderr
+    assert proc.stdout == ""
+
+
+def test_a_scene_name_must_be_a_plain_name():
+    msg = broken(lambda r: r.update(name="../x"))
+    assert msg.startswith("test.yaml: name = '../x' is not allowed: a plain name")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from continuum.io.outlet_table import read_outlet_csv
 from tests.conftest import REPO, scene_path
 
 
@@ -24,12 +25,20 @@ def test_run_writes_complete_self_describing_results(tmp_path):
                 "outlet_crossing_times_s", "outlet_segregation_index", "coefficients"):
         assert key in summary
     assert summary["species_conservation_max_relative_error"] < 1e-10
+    assert summary["warnings"] == []              # always there, empty for the paper's scene
     assert (tmp_path / "flat_binary_6_2.xdmf").exists()
-    assert not list(tmp_path.glob("*.partial"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == [      # no partial file or folder
+        "flat_binary_6_2.h5", "flat_binary_6_2.xdmf", "outlet.csv", "summary.json"]
+    # the XDMF names the HDF5 file by its final name, not the staged one
+    assert 'flat_binary_6_2.h5:/' in (tmp_path / "flat_binary_6_2.xdmf").read_text()
+    assert "partial" not in (tmp_path / "flat_binary_6_2.xdmf").read_text()
+    # before the run: the cost estimate on stderr
+    assert "flat_binary_6_2: mesh 14 x 20 = 280 cells, about" in proc.stderr
     table = np.genfromtxt(tmp_path / "outlet.csv", delimiter=",", names=True)
     assert table.dtype.names == ("t_start_s", "t_end_s", "discharged_mass_kg", "mass_flow_kg_s",
                                  "mass_flow_coarse_kg_s", "mass_flow_fine_kg_s",
-                                 "weight_fraction_coarse", "weight_fraction_fine")
+                                 "weight_fraction_coarse", "weight_fraction_fine", "scene")
+    assert read_outlet_csv(tmp_path / "outlet.csv")[0] == "flat_binary_6_2"
     with h5py.File(out) as f:
         # the table is the HDF5 outlet record: the same intervals, flows and fractions
         assert np.allclose(table["t_end_s"], f["outlet/sample_edges"][1:], rtol=1e-8)
@@ -52,6 +61,7 @@ def test_run_writes_complete_self_describing_results(tmp_path):
         assert json.loads(f["solver"].attrs["statistics_json"])["steps"] > 0
         assert json.loads(f["coefficients"].attrs["provenance_json"])["mode"] == "paper"
         assert json.loads(f["timing"].attrs["timing_json"])["wall_time_s"] > 0
+        assert json.loads(f.attrs["warnings_json"]) == []
     # same input, same summary file: it is kept in git, so it holds no wall times
     again = tmp_path / "again"
     proc = subprocess.run([sys.executable, "-m", "continuum", "run", str(scene_path("flat_binary_6_2")),
