@@ -187,6 +187,33 @@ def test_quick_cells_run_single_rank_with_the_local_profile(clean_copy):
         assert dem_jobs and all(f"--procs {procs} " in j["shell"] for j in dem_jobs), out
 
 
+def test_damaged_trajectory_fails_the_coefficients_job_in_one_line(tmp_path):
+    """A truncated trajectory under results/dem/ (an interrupted copy): the coefficients job
+    fails naming the file, without a traceback; its log says the same."""
+    from coefficients.synthetic import ornstein_uhlenbeck_cell
+    from dem.trajectory import write_trajectory
+
+    work = copy_workflow(tmp_path / "workflow")
+    folder = work / "results/dem/lytag_binary"
+    folder.mkdir(parents=True)
+    traj = ornstein_uhlenbeck_cell(n_particles=40, n_frames=100, diameters=(5.2e-3, 2.6e-3),
+                                   sigma=(0.03, 0.02), tau=(0.01, 0.008))
+    for kind in ("", "_shear_gradient", "_gravity"):
+        write_trajectory(folder / f"trajectory{kind}.h5", traj)
+    shear = folder / "trajectory.h5"
+    data = shear.read_bytes()
+    shear.write_bytes(data[:len(data) // 2])
+    proc = snakemake(work, "results/coefficients/lytag_binary.json", "--cores", "1",
+                     "--config", "materials=[lytag_binary]", check=False)
+    message = proc.stdout + proc.stderr
+    line = (f"trajectory results/dem/lytag_binary/trajectory.h5: truncated: {len(data) // 2} of its "
+            f"{len(data)} bytes are there")
+    assert proc.returncode != 0 and f"coefficients: {line}" in message
+    assert "Traceback" not in message and "rule dem_" not in message      # no DEM job ran
+    assert line in (work / "results/logs/coefficients/lytag_binary.log").read_text()
+    assert not (work / "results/coefficients/lytag_binary.json").exists()
+
+
 class edited:
     """Append a comment to a file for the duration of a `with` block (a content change), then put
     back its text and modification time, so the copy is up to date again for the next test."""
