@@ -52,7 +52,7 @@ class Mutant:
     mutated: str
     description: str
     tests: tuple        # pytest paths or node ids, relative to the repository
-    origin: str = "own"  # "issue": one of the nine of issue 17, item 8
+    origin: str = "own"  # "issue": a change listed in issue 17, item 8; "blind": see markdown()
 
 
 SEG = "continuum/species/segregation.py"
@@ -100,8 +100,8 @@ MUTANTS = (
            "r-moment of a ring 2 pi (r^3 / 2) for 2 pi (r^3 / 3) (cell centroids)",
            (f"{NUM}::test_cut_cell_volume_and_centroid_by_hand",)),
     Mutant("outlet_species_reversed_call", "continuum/run.py",
-           "                     case.species)\n",
-           "                     case.species[::-1])\n",
+           "write_outlet_csv(path, *outlet, case.species, case.name)",
+           "write_outlet_csv(path, *outlet, case.species[::-1], case.name)",
            "outlet.csv species names in reversed order (the scene's call)",
            (f"{NUM}::test_each_species_column_of_outlet_csv_is_that_species_record",), "issue"),
     Mutant("outlet_species_reversed_table", "continuum/io/outlet_table.py",
@@ -194,6 +194,27 @@ MUTANTS = (
            "        end_apex = hopper.outlet_radius * tan_phi\n",
            "final repose line through the far edge of the orifice (more retained)",
            ("tests/continuum/test_stagnant_model.py",)),
+    # -- blind: chosen after the pins were written, none written against them ---------------
+    Mutant("momentum_hoop_viscous", MOM,
+           "            diag += mu_f * V / (r_faces[i] * r_faces[i])\n",
+           "            diag += 0.0 * mu_f * V / (r_faces[i] * r_faces[i])\n",
+           "hoop term -mu u_r / r^2 dropped from the radial viscous operator",
+           ("tests/continuum/test_momentum_viscous.py",), "blind"),
+    Mutant("avalanche_landing_row", "continuum/kinematic/velocity.py",
+           "        beta = min(max((apex - z_faces[target + 1]) / dz, 0.0), 1.0)\n",
+           "        beta = min(max((apex - z_faces[target]) / dz, 0.0), 1.0)\n",
+           "avalanche share of the apex's row measured from the row below",
+           ("tests/continuum/test_kinematic_channel.py",), "blind"),
+    Mutant("crater_slope", "continuum/hopper/geometry.py",
+           "                    inner = min(max((z - a) / tan_phi, 0.0), o)\n",
+           "                    inner = min(max((z - a) * tan_phi, 0.0), o)\n",
+           "crater radius (z - z_a) tan(phi) for (z - z_a) / tan(phi) in the remaining volume",
+           ("tests/continuum/test_geometry_grid.py",), "blind"),
+    Mutant("uncovered_composition", "continuum/species/transport.py",
+           "                uncovered = loss[j, i] * c[k, j, i]\n",
+           "                uncovered = loss[j, i] * c[n_k - 1 - k, j, i]\n",
+           "material uncovered by the crater leaves with another species' composition",
+           ("tests/continuum/test_skips.py", "tests/continuum/test_momentum_transport.py"), "blind"),
 )
 
 
@@ -276,6 +297,12 @@ def markdown(rows, env, baseline_s, load, rev, commit):
         ("Each mutant is one edit of one file in a scratch copy of the committed tree, its own "
          "short list of tests run with a fresh numba cache (`-x`: stops at the first failure, "
          "which is the test named)."),
+        "",
+        ("Origins: `issue`, the changes listed in issue 17, item 8; `own`, ours, most of them "
+         "written together with the pins in tests/*/test_*_pins.py (a first run of 25 killed 24: "
+         "the survivor, the virtual sink's depth, then got its pin); `blind`, chosen after the "
+         "pins were written and run against the older tests of their kernels. The kill rate "
+         "measures these tests on these mutants, not the coverage of code no mutant touches."),
         "",
         "| mutant | origin | file | change | outcome | first failing test | s |",
         "|---|---|---|---|---|---|---|",
