@@ -79,7 +79,7 @@ def ring_integrals(r_faces, z_faces, profile):
     ring face, so the clipped ring area pi (clip(r_b, r_i, r_i+1)^2 - r_i^2) is a quadratic, its
     moments cubics, on every piece, and 2-point Gauss integrates each piece exactly. Vectorised
     over all pieces and rings."""
-    n_z, n_r = len(z_faces) - 1, len(r_faces) - 1
+    n_z = len(z_faces) - 1
     breaks = np.concatenate([profile.edges, profile.level_crossings(r_faces)])
     edges = np.union1d(z_faces, breaks[(breaks > z_faces[0]) & (breaks < z_faces[-1])])
     z, w = partition_nodes(edges)
