@@ -40,10 +40,12 @@ from continuum.io.results import (
 )
 from continuum.io.run_estimate import estimate_run, kernel_cache_is_empty
 from continuum.kinematic.discharge import simulate_kinematic
-from continuum.momentum.closure import build_momentum_grid, simulate_momentum
-from continuum.momentum.discharge import discharge_end, flow_diagnostics
 from continuum.species.coefficients import scene_coefficients
 from continuum.stagnant.model import StagnantZoneModel, retained_material_expected
+
+# The momentum closure (continuum.momentum.*: scipy.sparse, scipy.linalg, its kernels) is imported
+# where a momentum scene needs it, not here: a kinematic run does not pay its 0.2-0.3 s of imports
+# (python -X importtime, results/benchmarks/user_wait.md).
 
 BOUNDARY_HEIGHTS = 401   # samples of z for each stagnant-boundary curve
 RETAINED_FLOOR = 1e-9    # retained below this share of the fill: no retained composition (null)
@@ -79,6 +81,7 @@ class FlowSampler:
     def __call__(self, t, solver, phi, flowing):
         if self.k >= len(self.times) or t < self.times[self.k]:
             return
+        from continuum.momentum.discharge import flow_diagnostics
         d = flow_diagnostics(solver, phi, flowing, self.height, self.packing)
         self.t.append(t)
         self.width.append(d["width_1e-3"])
@@ -115,7 +118,7 @@ def stagnant_results(case, grid, model):
     times = rep["boundary_times_s"] or default_boundary_times(t_end)
     z_top = case.surface.apex_height
     z = np.linspace(z_top / BOUNDARY_HEIGHTS, z_top, BOUNDARY_HEIGHTS)
-    boundary = np.array([model.boundary_radius(z, t) for t in times])
+    boundary = model.boundary_radii(z, times)
     r_surface = np.linspace(0.0, case.hopper.cylinder_radius, 201)
     surface = np.array([model.free_surface(r_surface, t) for t in times])
 
@@ -185,6 +188,7 @@ def needs_transport(case):
 def scene_grid(case):
     """The grid of a scene: the case's mesh; the momentum closure adds its air headroom rows."""
     if case.params["physics"]["flow_closure"] == "momentum":
+        from continuum.momentum.closure import build_momentum_grid
         return build_momentum_grid(case)
     n_r, n_z = case.mesh_shape
     return build_grid(case.hopper, case.surface, n_r, n_z)
@@ -196,6 +200,7 @@ def flow_results(case, edges, bulk_volume, model):
     the first interval below, `momentum.discharge.discharge_end`; null if it has not stopped by the end of the run; the stagnant-zone model's
     `discharge_end_s` is the reference it is compared with) and until when it is pulled at Q
     (the start of the first interval off by more than 1%; the run's end if none is)."""
+    from continuum.momentum.discharge import discharge_end
     rate = bulk_volume / np.diff(edges)
     Q = case.flow_rate
     end = discharge_end(edges[1:], rate, Q)
@@ -235,6 +240,7 @@ def discharge_results(case, grid, model, coefficients, snapshot_times, progress=
     end_time = scene_end_time(case, model)
     closure = case.params["physics"]["flow_closure"]
     if closure == "momentum":
+        from continuum.momentum.closure import simulate_momentum
         sampler = FlowSampler(np.linspace(0.0, end_time, case.params["report"]["n_times"]),
                               width_height(case), case.fill_solids_fraction)
         if setup is not None:

@@ -43,7 +43,6 @@ import numpy as np
 
 from common.jit import CACHE_DIR
 from continuum.kinematic.velocity import virtual_sink_depth
-from continuum.momentum.closure import step_ladder
 from continuum.species.segregation import segregation_step_bound
 
 # s per cell and step of the kinematic loop: 6.2 at 2x/4x/8x 9.4e-8/8.1e-8/9.2e-8, 6.3 at
@@ -169,6 +168,7 @@ def estimate_run(case, model, coefficients, end_time, cold_cache=False):
     seg = segregation_bound(case, coefficients, h)
     u_out = case.flow_rate / (math.pi * case.hopper.outlet_radius**2)
     if closure == "momentum":
+        from continuum.momentum.closure import step_ladder   # not for a kinematic scene: scipy
         mo = case.params["momentum"]
         cfl = mo["cfl"] if mo["cfl"] is not None else min(tp["cfl"], 0.5)
         max_step = tp["max_step_s"] if tp["max_step_s"] is not None else MOMENTUM_DEFAULT_MAX_STEP_S

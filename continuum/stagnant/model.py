@@ -190,23 +190,42 @@ class StagnantZoneModel:
     def boundary_radius(self, z, t, n_r=2001):
         """Radius of the stagnant-zone boundary at heights z and time t, m: material at r below it
         flows (or has left), material beyond it is stagnant. T_c increases with r at fixed z, so
-        this is the largest sampled r with T_c <= t. Equals the wall radius when the whole level
-        flows or has emptied; 0 where nothing flows yet."""
+        this is the largest of n_r radii sampled evenly from the axis to the wall with T_c <= t.
+        Equals the wall radius when the whole level flows or has emptied; 0 where nothing flows
+        yet. One time; `boundary_radii` for many."""
+        return self.boundary_radii(z, [t], n_r)[0]
+
+    def boundary_radii(self, z, times, n_r=2001):
+        """`boundary_radius` at heights z (m) for each of `times` (s): array (times, heights), m.
+        T_c(r, z) is nondecreasing in r at fixed z (T_sink grows as exp(r^2/4Bz); the crater's
+        apex z - r tan(phi) falls, and the vacated volume grows as it falls), so the moving samples
+        are a prefix of the n_r radii: its end is found by bisection over the sample index (about
+        log2(n_r) = 11 evaluations of T_c per height and time, vectorised over all of them),
+        the same sample a scan of all n_r would give (tests/continuum/test_boundary_radii.py: equal
+        to the scan on the paper scenes)."""
         z = np.atleast_1d(np.asarray(z, dtype=float))
-        wall = self.hopper.wall_radius(z)
+        times = np.atleast_1d(np.asarray(times, dtype=float))
         s = np.linspace(0.0, 1.0, n_r)
-        r = wall[:, None] * s[None, :]
-        moving = self.critical_time(r, z[:, None] * np.ones_like(s)[None, :]) <= t
-        # index of the last moving sample (T_c monotone in r); -1 when none moves
-        last = np.where(moving.any(axis=1), n_r - 1 - np.argmax(moving[:, ::-1], axis=1), -1)
-        radius = np.where(last >= 0, wall * s[np.maximum(last, 0)], 0.0)
-        return radius
+        wall = np.broadcast_to(self.hopper.wall_radius(z)[None, :], (times.size, z.size))
+        zz = np.broadcast_to(z[None, :], wall.shape)
+        tt = np.broadcast_to(times[:, None], wall.shape)
+        lo = np.full(wall.shape, -1)    # last sample known to move (-1: none known)
+        hi = np.full(wall.shape, n_r)   # first sample known to be stagnant (n_r: none known)
+        while True:
+            open_ = np.nonzero(hi - lo > 1)
+            if open_[0].size == 0:
+                break
+            mid = (lo[open_] + hi[open_]) // 2
+            moving = self.critical_time(wall[open_] * s[mid], zz[open_]) <= tt[open_]
+            lo[open_] = np.where(moving, mid, lo[open_])
+            hi[open_] = np.where(moving, hi[open_], mid)
+        return np.where(lo >= 0, wall * s[np.maximum(lo, 0)], 0.0)
 
     def level_width(self, height, times):
         """Flowing-zone width 2 r_b at `height` over `times`, m; NaN once the free surface at the
         wall has dropped below that height (the level no longer holds a stagnant annulus)."""
-        times = np.asarray(times, dtype=float)
-        widths = np.array([2.0 * self.boundary_radius(height, t)[0] for t in times])
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        widths = 2.0 * self.boundary_radii(height, times)[:, 0]
         wall_r = float(self.hopper.wall_radius(height))
-        below = np.array([self.free_surface(wall_r, t) < height for t in times])
+        below = self.free_surface(wall_r, times) < height
         return np.where(below, np.nan, widths)
