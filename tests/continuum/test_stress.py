@@ -40,7 +40,7 @@ def test_coefficients_x100_on_6_3_pass_the_nearly_empty_cell():
 
 
 def test_cfl_beyond_one_is_refused_at_validation_naming_the_field():
-    with pytest.raises(CaseError, match=r"time\.cfl = 1\.5 is not allowed: must lie in \(0\.0, 1\.0\]"):
+    with pytest.raises(CaseError, match=r"time\.cfl = 1\.5 is not allowed: a number in \(0\.0, 1\.0\]"):
         load_case(scene_path(B62), {"time.cfl": 1.5})
 
 
