@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.jit import njit
 
 GAUSS2_X = np.array([-1.0, 1.0]) / np.sqrt(3.0)   # 2-point Gauss-Legendre nodes on [-1, 1]
 
@@ -316,10 +315,12 @@ def remaining_volume(hopper, surface, apex_height, repose_angle, n_intervals=200
 
 def remaining_volumes(hopper, surface, apex_heights, repose_angle, n_intervals=20000):
     """`remaining_volume` for each apex height in `apex_heights`, m^3 (array). The fill's outer
-    radius is a line on each interval of the uniform partition merged with the fill's kinks; a
-    numba loop over apexes and intervals splits each interval where the crater line leaves the
-    axis or meets that line, so every piece is integrated exactly: the stagnant-zone model's
-    1200-apex table in milliseconds. Same volumes as `remaining_volume` to round-off (tested)."""
+    radius is a line on each interval of the uniform partition merged with the fill's kinks; each
+    interval is split where the crater line leaves the axis or meets that line, so every piece is
+    integrated exactly (`crater_remaining`, numpy arrays over apexes and intervals: the
+    stagnant-zone model's 1200-apex table in milliseconds, and no numba kernel, so a scene that
+    runs no time loop does not pay numba's first-call set-up). Same volumes as
+    `remaining_volume` to round-off (tested)."""
     apex = np.ascontiguousarray(apex_heights, dtype=float)
     if surface.apex_height <= 0.0:
         return np.zeros_like(apex)
@@ -327,44 +328,46 @@ def remaining_volumes(hopper, surface, apex_heights, repose_angle, n_intervals=2
     edges = np.union1d(np.linspace(0.0, surface.apex_height, n_intervals + 1), profile.edges)
     pieces = profile.on(edges)
     slope = (pieces.hi - pieces.lo) / np.diff(edges)
-    return _crater_remaining(edges, pieces.lo - slope * edges[:-1], slope, apex,
-                             float(np.tan(repose_angle)))
+    return crater_remaining(edges, pieces.lo - slope * edges[:-1], slope, apex,
+                            float(np.tan(repose_angle)))
 
 
-@njit
-def _crater_remaining(edges, c0, c1, apex, tan_phi):
-    """Per apex a: sum over intervals [e_j, e_j+1] of the integral of
-    pi max(o^2 - min(max((z - a)/tan_phi, 0), o)^2, 0) with o = c0_j + c1_j z, by 2-point Gauss on
-    the interval split at z = a and where (z - a)/tan_phi = o (each piece then a quadratic)."""
+def crater_remaining(edges, c0, c1, apex, tan_phi):
+    """Per apex a (m): sum over intervals [e_j, e_j+1] (m) of the integral of
+    pi max(o^2 - min(max((z - a)/tan_phi, 0), o)^2, 0) with o = c0_j + c1_j z, m^3, by 2-point
+    Gauss on the interval split at z = a and where (z - a)/tan_phi = o (each piece then a
+    quadratic). Arrays (apex, interval, piece, node); the terms are summed in order (interval,
+    piece, node) by a running sum, so each volume is the same number a loop over them gives
+    (tests/continuum/test_volumes.py: equal to the numba loop this replaced)."""
     g = 1.0 / np.sqrt(3.0)
-    out = np.empty(apex.size)
-    cuts = np.empty(4)
-    for k in range(apex.size):
-        a = apex[k]
-        total = 0.0
-        for j in range(edges.size - 1):
-            lo, hi = edges[j], edges[j + 1]
-            n = 0
-            cuts[n] = lo
-            n += 1
-            meet = np.inf
-            if 1.0 / tan_phi != c1[j]:
-                meet = (c0[j] + a / tan_phi) / (1.0 / tan_phi - c1[j])
-            first, second = min(a, meet), max(a, meet)
-            if lo < first < hi:
-                cuts[n] = first
-                n += 1
-            if lo < second < hi and second != first:
-                cuts[n] = second
-                n += 1
-            cuts[n] = hi
-            n += 1
-            for s in range(n - 1):
-                mid, half = 0.5 * (cuts[s] + cuts[s + 1]), 0.5 * (cuts[s + 1] - cuts[s])
-                for x in (-g, g):
-                    z = mid + half * x
-                    o = max(c0[j] + c1[j] * z, 0.0)
-                    inner = min(max((z - a) / tan_phi, 0.0), o)
-                    total += half * np.pi * max(o * o - inner * inner, 0.0)
-        out[k] = total
-    return out
+    a = np.asarray(apex, dtype=float)[:, None]                       # (n_a, 1)
+    if a.size == 0:
+        return np.zeros(0)
+    lo, hi = edges[None, :-1], edges[None, 1:]                       # (1, n_j)
+    c0, c1 = c0[None, :], c1[None, :]
+    inv = 1.0 / tan_phi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        meet = np.where(inv != c1, (c0 + a / tan_phi) / (inv - c1), np.inf)
+    first, second = np.minimum(a, meet), np.maximum(a, meet)
+    has_first = (lo < first) & (first < hi)
+    has_second = (lo < second) & (second < hi) & (second != first)
+    shape = np.broadcast_shapes(a.shape, lo.shape)
+    # cut points of each interval: lo, then first and second where inside, then hi (repeated to
+    # fill four); piece s is [cuts[s], cuts[s + 1]], one of the interval's for s < pieces
+    pieces = 1 + has_first.astype(int) + has_second.astype(int)
+    cuts = np.empty(shape + (4,))
+    cuts[..., 0] = lo
+    cuts[..., 1] = np.where(has_first, first, np.where(has_second, second, hi))
+    cuts[..., 2] = np.where(has_first & has_second, second, hi)
+    cuts[..., 3] = hi
+    terms = np.zeros(shape + (3, 2))
+    for s in range(3):
+        mid, half = 0.5 * (cuts[..., s] + cuts[..., s + 1]), 0.5 * (cuts[..., s + 1] - cuts[..., s])
+        live = s < pieces
+        for q, x in enumerate((-g, g)):
+            z = mid + half * x
+            o = np.maximum(c0 + c1 * z, 0.0)
+            inner = np.minimum(np.maximum((z - a) / tan_phi, 0.0), o)
+            terms[..., s, q] = np.where(live, half * np.pi * np.maximum(o * o - inner * inner, 0.0),
+                                        0.0)
+    return np.cumsum(terms.reshape(shape[0], -1), axis=1)[:, -1]
