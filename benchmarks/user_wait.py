@@ -113,9 +113,15 @@ def run_wall(stdout):
 
 
 def code_label(code):
+    """The checkout's commit, with '+edits' when its code (common, continuum, cases) differs from
+    it; the folder's name when it is not a git checkout."""
     try:
-        return subprocess.run(["git", "-C", str(code), "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True, check=True).stdout.strip()
+        git = ["git", "-C", str(code)]
+        head = subprocess.run(git + ["rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+        edits = subprocess.run(git + ["status", "--porcelain", "--", "common", "continuum",
+                                      "cases"], capture_output=True, text=True, check=True).stdout
+        return head + ("+edits" if edits.strip() else "")
     except (subprocess.CalledProcessError, OSError):
         return Path(code).name
 
