@@ -224,10 +224,21 @@ def write_md(path, rows, profiles, env, momentum_end):
             f"22 item 2): warm kinematic process at most {TARGET_RATIO:g}x the floor.", "",
             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     text += ["| " + " | ".join(str(r[h]) for h in head) + " |" for r in rows]
+    checks = [f"{r['scene']} ({r['code']}) {float(r['process_over_floor']):.2f}x: "
+              + ("met" if float(r["process_over_floor"]) <= TARGET_RATIO else "missed")
+              + (", busy machine" if str(r["busy"]) == "True" else "")
+              for r in rows if r["mode"] == "warm" and r["closure"] == "kinematic"]
+    text += ["", f"Warm kinematic process over the floor (target {TARGET_RATIO:g}x): "
+             + "; ".join(checks) + ".", "",
+             "The numba-ready floor is what any process that calls one cached kernel pays (numba "
+             "builds its typing and target registries on the first call, and imports scipy.linalg "
+             "to check for BLAS): where it is above the target, a scene that runs a numba time "
+             "loop cannot meet it; a scene with no time loop (6.1) calls no kernel."]
     for (code, scene), (imports, prof) in profiles.items():
         total, top = imports
         text += ["", f"## Warm {scene} ({code}): largest imports (python -X importtime)", "",
-                 f"All imports: {total:.3f} s (cumulative, first two levels of the tree).", "",
+                 f"All imports: {total:.3f} s (the top-level imports' cumulative times summed); below, "
+                 "the largest of the first two levels of the tree.", "",
                  "| cumulative s | module |", "|---|---|"]
         text += [f"| {s:.3f} | {'  ' * depth}{name} |" for s, depth, name in top]
         total, top = prof
@@ -253,10 +264,16 @@ def main():
                     help="simulated seconds of each momentum run, s (0: whole runs)")
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--append", action="store_true",
+                    help="keep the rows already in --out (e.g. a repeat at a lower load) and add these")
     args = ap.parse_args()
     codes = [str(Path(c).resolve()) for c in args.code] + [str(REPO)]
     env = environment()
     rows, profiles = [], {}
+    if args.append and Path(args.out).exists():
+        import csv
+        with open(args.out, newline="") as f:
+            rows = list(csv.DictReader(f))
     with tempfile.TemporaryDirectory(prefix="user_wait_numba_ready_") as ready_cache:
         timed(numba_ready_argv(ready_cache), str(REPO), child_env(Path(ready_cache) / "cache"))
         modes = ["warm"] + ([] if args.no_cold else ["cold"])
@@ -267,7 +284,7 @@ def main():
                         repeats = args.warm if mode == "warm" else args.cold
                         rows.append({**measure(code, scene, closure, mode, repeats, ready_cache,
                                                args.momentum_end), **env})
-                        write_table(args.out, rows)
+                        write_table(args.out, rows, restval="")
     if not args.no_profile and "kinematic" in args.closures:
         for code in codes:
             for scene in args.scenes:
