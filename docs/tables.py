@@ -20,11 +20,12 @@ Sources, all kept in git:
 
 When the pipeline or a benchmark rewrites its results, rerun this script and commit the docs with
 them.
+
+The generators of README.md and docs/validation.md are here; those of docs/benchmarks.md are in
+docs/benchmark_tables.py, the reading and number formatting they share in docs/table_sources.py.
 """
 
 import argparse
-import csv
-import json
 import re
 import sys
 from functools import lru_cache
@@ -33,100 +34,46 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:          # run as a script from anywhere: the packages of the checkout
-    sys.path.insert(0, str(REPO))
+for folder in (REPO, REPO / "docs"):   # run as a script from anywhere: the checkout, these modules
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
+
+from benchmark_tables import (  # noqa: E402
+    benchmark_headline,
+    kinematic_mesh_table,
+    time_step_table,
+    flow_targets_table,
+    flow_mesh_table,
+    well_posedness_table,
+    compile_table,
+    stress_table,
+    dem_table,
+    coefficients_cost_table,
+)
+from table_sources import (  # noqa: E402
+    DASH,
+    Missing,
+    bench_csv,
+    bench_json,
+    outlet,
+    pct,
+    rel,
+    sci,
+    sec,
+    source,
+    summary,
+    table,
+    wall,
+)
 
 MARKER = re.compile(r"(<!-- table:(?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)(<!-- /table:(?P=name) -->)",
                     re.S)
 SCENES = {"6.1": "consistency_6_1", "6.2": "flat_binary_6_2", "6.3": "conical_ternary_6_3"}
-DASH = "–"
 
 # The paper's numbers (section 6 and Table 1 of the reference paper; design notes, PHYSICS.md)
 # end of discharge, s: PHYSICA's (6.1, 6.3) or the paper's range for the final stagnant zone (6.2)
 PAPER_END_S = {"6.1": (250.0,), "6.2": (54.6, 60.0), "6.3": (360.0,)}
 HALF_HEIGHT_6_1_M = 0.47
-
-
-class Missing(Exception):
-    """A source file of a table is absent (the table is left as it is)."""
-
-
-# -- reading ---------------------------------------------------------------------------------------
-def source(root, rel):
-    path = Path(root) / rel
-    if not path.exists():
-        raise Missing(rel)
-    return path
-
-
-def summary(root, scene):
-    return json.loads(source(root, f"results/continuum/{scene}/summary.json").read_text())
-
-
-def outlet(root, scene):
-    """The outlet table as arrays: t_start, t_end (s), mass flow (kg/s), {species: weight fraction}."""
-    with open(source(root, f"results/continuum/{scene}/outlet.csv"), newline="") as f:
-        rows = list(csv.DictReader(f))
-    col = lambda k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows])
-    species = [k.removeprefix("weight_fraction_") for k in rows[0] if k.startswith("weight_fraction_")]
-    return {"t0": col("t_start_s"), "t1": col("t_end_s"), "flow": col("mass_flow_kg_s"),
-            "w": {s: col(f"weight_fraction_{s}") for s in species}}
-
-
-def bench_csv(root, name):
-    with open(source(root, f"results/benchmarks/{name}"), newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def bench_json(root, name):
-    return json.loads(source(root, f"results/benchmarks/{name}").read_text())
-
-
-# -- formatting ------------------------------------------------------------------------------------
-def sec(x):
-    """A time in s: two decimals below 1 s, one above."""
-    if x is None or not np.isfinite(x):
-        return DASH
-    return f"{x:.2f}" if x < 1.0 else f"{x:.1f}"
-
-
-def rel(x, ref):
-    return f"{100.0 * (x / ref - 1.0):+.1f}%"
-
-
-def pct(x, digits=1):
-    return DASH if x is None or x == "" else f"{100.0 * float(x):.{digits}f}%"
-
-
-def sci(x, digits=2):
-    """Scientific notation with a short exponent: 6.0e-4."""
-    if x is None or x == "":
-        return DASH
-    mantissa, exponent = f"{float(x):.{digits - 1}e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
-def g(x, digits=3):
-    return DASH if x is None or x == "" else f"{float(x):.{digits}g}"
-
-
-def wall(x):
-    """A wall time in s: three significant digits below 100 s, whole seconds above."""
-    if x is None or x == "":
-        return DASH
-    x = float(x)
-    return f"{x:.0f}" if x >= 100.0 else f"{x:.3g}"
-
-
-def table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
-
-
-def machine(row):
-    cpu, date = row.get("cpu") or "", str(row.get("date") or row.get("date_utc") or "")[:10]
-    return f"{cpu}, {date}" if cpu or date else DASH
 
 
 # -- the continuum code, for the two things the summaries do not hold ------------------------------
@@ -420,121 +367,6 @@ def segregation_scale_table(root):
                   "interior \\|d ln γ̇/dx\\|, 1/m: median / 90% / max",
                   "across the flowing zone's edge, 1/m (no flux there)",
                   "drift ΔS·(90%), m/s", "drift × (flowing / Q), mm"], rows)
-
-
-# -- docs/benchmarks.md ------------------------------------------------------------------------
-def benchmark_headline(root):
-    """The headline numbers of docs/benchmarks.md, in words, from the tables below it."""
-    mesh = {(r["scene"], r["refinement"]): r for r in bench_csv(root, "segregation_mesh.csv")}
-    targets = {(r["scene"], r["setting"]): r for r in bench_csv(root, "flow_targets.csv")}
-    cold = {(r["closure"], r["run"].split()[0]): r for r in bench_csv(root, "compile.csv")}
-    stress = bench_csv(root, "stress.csv")
-    lines = []
-    kin = [(n, mesh.get((SCENES[n], "1"))) for n in ("6.2", "6.3")]
-    lines.append("- Kinematic closure, full discharge on the paper's mesh: "
-                 + ", ".join(f"{n} {wall(r['wall_time_median_s'])} s" for n, r in kin if r)
-                 + (f"; 6.2 on the 4x mesh {wall(mesh[(SCENES['6.2'], '4')]['wall_time_median_s'])} s"
-                    if (SCENES["6.2"], "4") in mesh else "") + ".")
-    fast = [(n, targets.get((n, "fast"))) for n in ("6.2", "6.3")]
-    lines.append("- Momentum closure, Courant-limited two-rate step, one core: "
-                 + ", ".join(f"{n} {wall(r['wall_median_s'])} s (target {wall(r['target_s'])} s)"
-                             for n, r in fast if r) + ".")
-    first = [(c, cold.get((c, "cold")), cold.get((c, "cached"))) for c in ("kinematic", "momentum")]
-    lines.append("- First run after a change of the code (numba compiles), scene 6.2: "
-                 + ", ".join(f"{c} {wall(a['process_wall_median_s'])} s against "
-                             f"{wall(b['process_wall_median_s'])} s cached" for c, a, b in first if a and b)
-                 + ".")
-    ok = sum(r["outcome"] == "ok" for r in stress)
-    refused = sum(r["outcome"] == "refused" for r in stress)
-    lines.append(f"- Stress matrix: {len(stress)} runs, {ok} bounded and conserving, "
-                 f"{refused} refused at validation, {len(stress) - ok - refused} other.")
-    return "\n".join(lines) + "\n"
-
-
-def kinematic_mesh_table(root):
-    rows = [[r["scene"], f"{r['refinement']}x ({r['n_r']} x {r['n_z']})",
-             f"{wall(r['wall_time_median_s'])} (median of {r['repeats']})", r["steps"],
-             g(r["outlet_l2_error_vs_finest"]), g(r["outlet_l2_diff_vs_next_finer"]),
-             r["observed_order"] or DASH, machine(r)] for r in bench_csv(root, "segregation_mesh.csv")]
-    return table(["scene", "mesh", "wall s", "steps", "outlet L2 vs finest", "L2 vs next finer",
-                  "observed order", "machine, date"], rows)
-
-
-def time_step_table(root):
-    rows = [[r["scene"], r["setting"], wall(r["wall_time_median_s"]), r["steps"],
-             sci(r["outlet_l2_error_vs_reference"]),
-             f"{sci(r['outlet_l2_error_vs_finer_mesh'])} ({r['finer_mesh']}x)",
-             g(r["speedup_over_paper_mode"]), machine(r)] for r in bench_csv(root, "time_step.csv")]
-    return table(["scene", "setting", "wall s", "steps", "L2 vs a 2-4x smaller step",
-                  "L2 vs a finer mesh", "speed-up over paper mode", "machine, date"], rows)
-
-
-def flow_targets_table(root):
-    rows = [[r["scene"], r["setting"], f"{wall(r['wall_median_s'])} ({wall(r['wall_min_s'])}-{wall(r['wall_max_s'])})",
-             g(r["target_s"]), r["meets_target"], r["steps"], r["factorisations"],
-             g(r["load_average_1min"], 2), machine(r)] for r in bench_csv(root, "flow_targets.csv")]
-    return table(["scene", "setting", "wall s, median (min-max)", "target s", "met", "steps",
-                  "factorisations", "load", "machine, date"], rows)
-
-
-def flow_mesh_table(root):
-    """Momentum closure, mesh ladder: for each scene the setting run on the most meshes."""
-    rows_in = bench_csv(root, "flow_ladder.csv")
-    rows = []
-    for n in SCENES:
-        mine = [r for r in rows_in if r["scene"] == n]
-        settings = sorted({r["setting"] for r in mine},
-                          key=lambda s: (-sum(r["setting"] == s for r in mine), s))
-        for r in (r for r in mine if r["setting"] == settings[0]):
-            rows.append([n, settings[0], f"{r['refinement']}x ({r['n_r']} x {r['n_z']})", wall(r["wall_time_s"]),
-                         f"{sec(float(r['discharge_end_s']))} (model {sec(float(r['discharge_end_model_s']))})",
-                         g(r["width_rel_error_max"], 2), g(r["outlet_l2_vs_finest_discharging"], 2),
-                         machine(r)])
-    return table(["scene", "setting", "mesh", "wall s", "end s", "width error, max",
-                  "outlet L2 vs finest, over the discharge", "machine, date"], rows)
-
-
-def well_posedness_table(root):
-    rows = [[r["law"], f"{float(r['mu_min_Pa_s']):g}", f"{r['refinement']}x", r["coarse_at_9.6_s"],
-             g(r["l2_diff_vs_next_finer"]), r["observed_order_1x_2x_4x"], wall(r["wall_time_s"]),
-             machine(r)] for r in bench_csv(root, "well_posedness.csv")]
-    return table(["law", "mu_min Pa s", "mesh", "coarse fraction at 9.6 s", "L2 vs next finer",
-                  "order 1x-2x-4x", "wall s", "machine, date"], rows)
-
-
-def compile_table(root):
-    rows = [[r["closure"], r["run"], wall(r["process_wall_median_s"]), wall(r["first_discharge_median_s"]),
-             wall(r["warm_discharge_median_s"]), g(r["load_average_1min"], 2), machine(r)]
-            for r in bench_csv(root, "compile.csv")]
-    return table(["closure (6.2)", "cache", "whole process s", "first discharge s", "second discharge s",
-                  "load", "machine, date"], rows)
-
-
-def stress_table(root):
-    rows_in = bench_csv(root, "stress.csv")
-    rows = []
-    for outcome in sorted({r["outcome"] for r in rows_in}):
-        mine = [r for r in rows_in if r["outcome"] == outcome]
-        errors = [float(r["conservation_error"]) for r in mine if r["conservation_error"]]
-        rows.append([outcome, len(mine), sci(max(errors)) if errors else DASH,
-                     "; ".join(r["case"] for r in mine) if len(mine) <= 3 else f"{len(mine)} cases"])
-    return table(["outcome", "runs", "largest conservation error", "cases"], rows)
-
-
-def dem_table(root):
-    rows = [[r["material"], r["size"], r["mpi_ranks"], ":".join(r["check"].split(":")[:2]),
-             g(r["particle_steps_per_s"]), wall(r["liggghts_wall_s"]), machine(r)]
-            for r in bench_csv(root, "dem.csv")]
-    return table(["material", "size", "MPI ranks", "check", "particle-steps/s", "LIGGGHTS wall s",
-                  "machine, date"], rows)
-
-
-def coefficients_cost_table(root):
-    rows = [[r["n_frames"], r["particle_frames"], r["species"], wall(r["wall_time_s_median"]),
-             g(r["D_true_m2_s"]), g(r["D_gk_m2_s"]), g(r["D_stderr_m2_s"], 2), r["plateau_reached"],
-             machine(r)] for r in bench_csv(root, "coefficients.csv")]
-    return table(["frames", "particle-frames", "species", "wall s", "D true m²/s", "D Green-Kubo m²/s",
-                  "standard error", "plateau", "machine, date"], rows)
 
 
 # -- where each table goes -------------------------------------------------------------------------
